@@ -15,6 +15,7 @@ from contactpatch.conventions import WHEELS
 from contactpatch.errors import InputError
 from contactpatch.estimators import EstimateOptions
 from contactpatch.estimators.forces import (
+    DEFAULT_CONFIG,
     ForceEstimator,
     ForceEstimatorConfig,
     estimate_forces,
@@ -332,3 +333,69 @@ def test_non_uniform_time_raises_input_error_naming_t(car, synth):
     df.loc[100:, "t"] = df.loc[100:, "t"] + 0.0005
     with pytest.raises(InputError, match="'t'"):
         estimate_forces(df, car)
+
+
+def _with_generic_kernel(vehicle, dt, config):
+    est = ForceEstimator(vehicle, dt, config)
+    est._fast = False  # the readable reference kernel (_forces_run)
+    return est
+
+
+@pytest.mark.parametrize("method", ["vef", "fixed", "vef-freeze"])
+def test_specialised_kernel_equals_generic_kernel_bitwise(car, synth, method):
+    """The six-unknown fast kernel (literal sizes, sparse wheel rows, W refilled only when
+    delta changes) against the generic reference kernel: every output column equal bitwise,
+    across invalid samples and the automatic cut-off decision; vef-freeze with a small k0 so
+    that P is actually frozen part of the time."""
+    from contactpatch.estimators.forces import _raw_matrix
+
+    df = synth.copy()
+    df.loc[700, "ax"] = np.nan
+    df.loc[900:930, "omega_rl"] = np.nan
+    df.loc[1200:1500, "steer_angle"] = 0.01  # constant delta: the W refill is skipped
+    raw = _raw_matrix(df)
+    cfg = ForceEstimatorConfig(method=method, k0=6e7 if method == "vef-freeze" else 4e8)
+    fast = ForceEstimator(car, 1e-3, cfg)
+    assert fast._fast
+    ref = _with_generic_kernel(car, 1e-3, cfg)
+    out_fast = np.empty((len(raw), fast._n_out))
+    out_ref = np.empty_like(out_fast)
+    fast._run_into(raw, out_fast)
+    ref._run_into(raw, out_ref)
+    differ = np.flatnonzero(~np.all(out_fast == out_ref, axis=0))
+    assert differ.size == 0, f"columns {differ}: max |diff| {np.abs(out_fast - out_ref).max()}"
+    assert np.array_equal(fast._state, ref._state, equal_nan=True), "carried state differs"
+    if method == "vef-freeze":
+        assert (out_ref[:, 2 * 6 + 8] == 0).any(), "P never frozen: the test lost its point"
+
+
+def test_specialised_kernel_equals_generic_on_noisy_bench_run(bench_runs, car):
+    """The same on the mu-split run with the paper's noise (ABS/VDC steps, noise-driven
+    cut-off), with the parameter error."""
+    from contactpatch.estimators.forces import _raw_matrix
+
+    raw = _raw_matrix(bench_runs["mu-split-lane-change", "paper"])
+    believed = car.perturbed(**PARAM_ERROR)
+    fast = ForceEstimator(believed, 1e-3)
+    ref = _with_generic_kernel(believed, 1e-3, DEFAULT_CONFIG)
+    out_fast = np.empty((len(raw), fast._n_out))
+    out_ref = np.empty_like(out_fast)
+    fast._run_into(raw, out_fast)
+    ref._run_into(raw, out_ref)
+    assert np.array_equal(out_fast, out_ref), np.abs(out_fast - out_ref).max()
+
+
+def test_streaming_sample_is_a_one_row_estimate(car, synth):
+    """step() returns a ForceSample: the fields of a one-row ForceEstimate (shapes, values),
+    each call a fresh row (earlier samples are not overwritten)."""
+    est = ForceEstimator(car, 1e-3)
+    recs = synth.iloc[:3].to_dict("records")
+    first = est.step(recs[0])
+    kept = first.fx.copy()
+    est.step(recs[1])
+    assert np.array_equal(first.fx, kept), "an earlier step's row was overwritten"
+    one = first.to_estimate()
+    assert one.fx.shape == (1, 4) and one.fy_axle.shape == (1, 2) and one.valid.shape == (1,)
+    assert one.valid.dtype == np.bool_ and one.fres is None
+    frame = first.to_frame()
+    assert len(frame) == 1 and "est_fy_front_sd" in frame.columns

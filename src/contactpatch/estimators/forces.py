@@ -53,7 +53,7 @@ from numba import njit
 
 from contactpatch.conventions import WHEELS, wheel_channels
 from contactpatch.errors import InputError
-from contactpatch.estimators.rls import RLSConfig, _rls_step
+from contactpatch.estimators.rls import MODE_FIXED, MODE_VEF_FREEZE, RLSConfig, _rls_step
 from contactpatch.estimators.svf import _svf_run, svf_coefficients, svf_initial_state
 from contactpatch.vehicle.params import VehicleParams
 
@@ -249,8 +249,10 @@ def _svf_step(c, st, uk):
 
 @njit(cache=True)
 def _forces_run(raw, svf_c, svf_state, hold, filter_all, veh, fres, method, a, p_mat, prm,
-                sig2, sd_alpha, out, out_ok):
-    """The whole force estimator over raw (N, 16) (order of :func:`_raw_matrix`) in one pass.
+                sig2, sd_alpha, out):
+    """The whole force estimator over raw (N, 16) (order of :func:`_raw_matrix`) in one pass:
+    the generic reference (any number of unknowns, RLS or LS); the default six-unknown RLS
+    runs :func:`_forces_run6`, which gives the same numbers bitwise (tested).
 
     Per sample: state-variable filters (channel j with coefficients svf_c[j], state
     svf_state[j]; only yaw rate and wheel speeds unless filter_all), hold of the last valid
@@ -258,7 +260,7 @@ def _forces_run(raw, svf_c, svf_state, hold, filter_all, veh, fres, method, a, p
     update, sandwich sd and the Fy split. method 0: RLS (prm = RLS parameter vector), 1:
     memoryless least squares. sig2 (3, 7): per row, running mean of r_k^2, of r_k r_{k-1}, and
     the last residual r_k (a-priori residuals); sd_alpha: their EWMA weight per sample.
-    out (N, 2n + 9): [a (n), sd (n), fz (4), fy (4), lam]; out_ok (N): update done.
+    out (N, 2n + 10): [a (n), sd (n), fz (4), fy (4), lam, ok] (ok 1.0: update done).
     """
     n_samples = raw.shape[0]
     n = a.shape[0]
@@ -315,7 +317,7 @@ def _forces_run(raw, svf_c, svf_state, hold, filter_all, veh, fres, method, a, p
             else:
                 ok = _ls_solve(w, y, a, p_mat)
                 lam = 1.0 / dt
-        out_ok[k] = ok
+        out[k, 2 * n + 9] = 1.0 if ok else 0.0
         # sandwich covariance diagonal: dt/(2 lam) sum_r sig2_r (P w_r)_i^2
         lam_eff = max(lam, 0.1)
         for r in range(N_OUT):
@@ -359,6 +361,218 @@ def _forces_run(raw, svf_c, svf_state, hold, filter_all, veh, fres, method, a, p
         out[k, 2 * n + 6] = fy2
         out[k, 2 * n + 7] = a[5] - fy2
         out[k, 2 * n + 8] = lam
+
+
+# Layout of the packed parameter vector (``cfg``) and state vector of :class:`ForceEstimator`:
+# one array each, so that a streaming step passes four arrays to one kernel (numba's dispatch
+# costs ~0.1 us per argument).
+CFG_VEH = 0  # vehicle_vector (11)
+CFG_PRM = 11  # RLS parameters [mode, dt, lam0, k0, lam_fixed]
+CFG_SD_ALPHA = 16
+CFG_FILTER_ALL = 17
+CFG_SVF = 24  # SVF coefficients (16 x 8)
+N_CFG = CFG_SVF + 8 * N_RAW
+
+
+def state_layout(n: int) -> dict[str, tuple[int, tuple[int, ...]]]:
+    """Offsets and shapes of the estimator state in its packed vector (n unknowns)."""
+    parts = (("a", (n,)), ("p", (n, n)), ("sig2", (3, N_OUT)), ("svf", (N_RAW, 3)),
+             ("hold", (N_RAW,)))
+    out, off = {}, 0
+    for name, shape in parts:
+        out[name] = (off, shape)
+        off += int(np.prod(shape))
+    out["size"] = (off, ())
+    return out
+
+
+_S6 = state_layout(6)
+S6_A, S6_P, S6_SIG2, S6_SVF, S6_HOLD = (_S6[k][0] for k in ("a", "p", "sig2", "svf", "hold"))
+
+
+@njit(cache=True)
+def _forces_run6(raw, cfg, state, out):
+    """:func:`_forces_run` specialised to the default problem: six unknowns, RLS (modes vef,
+    fixed, vef-freeze). Same operations in the same order, so bitwise the same numbers, with
+    literal sizes (the compiler unrolls the 6 x 6 loops), the sparsity of the wheel rows used
+    (one nonzero entry: the dense sums would add only exact zeros), the delta-dependent W
+    entries refilled only when delta changes, and everything in two packed vectors:
+    cfg (N_CFG) [veh, prm, sd_alpha, filter_all, svf coefficients (16 x 8)] and state
+    (layout :func:`state_layout`) [a, P, sig2, svf state, hold], the latter in place.
+    out (N, 22): [a (6), sd (6), fz (4), fy (4), lam, ok].
+    """
+    n_samples = raw.shape[0]
+    veh = cfg[CFG_VEH:CFG_VEH + 11]
+    mode = int(cfg[CFG_PRM])
+    dt = cfg[CFG_PRM + 1]
+    lam0 = cfg[CFG_PRM + 2]
+    k0 = cfg[CFG_PRM + 3]
+    lam_fixed = cfg[CFG_PRM + 4]
+    sd_alpha = cfg[CFG_SD_ALPHA]
+    filter_all = cfg[CFG_FILTER_ALL] != 0.0
+    svf_c = cfg[CFG_SVF:CFG_SVF + 8 * N_RAW].reshape((N_RAW, 8))
+    a = state[S6_A:S6_A + 6]
+    pf = state[S6_P:S6_P + 36]  # P, row-major
+    sig2 = state[S6_SIG2:S6_SIG2 + 3 * N_OUT].reshape((3, N_OUT))
+    svf_state = state[S6_SVF:S6_SVF + 3 * N_RAW].reshape((N_RAW, 3))
+    hold = state[S6_HOLD:S6_HOLD + N_RAW]
+    w = np.zeros((N_OUT, 6))
+    y = np.zeros(N_OUT)
+    fz = np.zeros(4)
+    g = np.zeros(6)
+    sig = np.zeros(N_SIG)
+    x = np.zeros(N_RAW)
+    var = np.zeros(N_OUT)
+    pw = np.zeros((N_OUT, 6))
+    p_saved = np.zeros(36)
+    _fill_w(w, 0.0, veh, False)
+    wv = w[3, 0]  # R_w/J, the one nonzero entry of each wheel row (column r - 3)
+    wheel_ok = math.isfinite(wv)
+    inv_dt = 1.0 / dt
+    delta_w = np.nan
+    for k in range(n_samples):
+        bad = False
+        for j in range(N_RAW):
+            uk = raw[k, j]
+            if math.isfinite(uk):
+                hold[j] = uk
+            else:
+                bad = True
+        if filter_all:
+            for j in range(N_RAW):
+                xj, dxj = _svf_step(svf_c[j], svf_state[j], raw[k, j])
+                x[j] = xj
+                if j == 1:
+                    sig[2] = dxj
+                elif 4 <= j < 8:
+                    sig[5 + j] = dxj
+        else:
+            for j in range(N_RAW):
+                x[j] = hold[j]
+            x[1], sig[2] = _svf_step(svf_c[1], svf_state[1], raw[k, 1])
+            for j in range(4, 8):
+                x[j], sig[5 + j] = _svf_step(svf_c[j], svf_state[j], raw[k, j])
+        sig[0] = x[0]
+        sig[1] = x[1]
+        sig[3] = x[2]
+        sig[4] = x[3]
+        for i in range(4):
+            sig[5 + i] = x[4 + i]
+        for i in range(8):
+            sig[13 + i] = x[8 + i]
+        if sig[0] != delta_w:  # NaN never equals: refilled until delta is valid
+            _fill_w_delta(w, sig[0], veh)
+            delta_w = sig[0]
+        _outputs(sig, veh, fz, y)
+        ok = not bad
+        lam = 0.0
+        if ok:
+            # a-priori residual statistics (for the sd)
+            for r in range(N_OUT):
+                res = y[r]
+                if r < 3:
+                    for j in range(6):
+                        res -= w[r, j] * a[j]
+                else:
+                    res -= wv * a[r - 3]
+                sig2[0, r] += sd_alpha * (res * res - sig2[0, r])
+                sig2[1, r] += sd_alpha * (res * sig2[2, r] - sig2[1, r])
+                sig2[2, r] = res
+            # RLS step (rls._rls_step): a non-finite y or W skips the update
+            ok = wheel_ok
+            for r in range(N_OUT):
+                if not math.isfinite(y[r]):
+                    ok = False
+            for r in range(3):
+                for j in range(6):
+                    if not math.isfinite(w[r, j]):
+                        ok = False
+        if ok:
+            acc = 0.0
+            for i in range(36):
+                acc += pf[i] * pf[i]
+            norm_p = math.sqrt(acc)
+            if mode == MODE_FIXED:
+                lam = lam_fixed
+            else:
+                lam = lam0 * (1.0 - norm_p / k0)
+                lam = min(max(lam, 0.0), lam0)
+            frozen = mode == MODE_VEF_FREEZE and norm_p > k0
+            if frozen:
+                for i in range(36):
+                    p_saved[i] = pf[i]
+            inv_mu = math.exp(lam * dt)
+            if inv_mu != 1.0:
+                for i in range(36):
+                    pf[i] *= inv_mu
+            for r in range(N_OUT):
+                s = inv_dt
+                res = y[r]
+                if r < 3:
+                    for i in range(6):
+                        acc = 0.0
+                        for j in range(6):
+                            acc += pf[6 * i + j] * w[r, j]
+                        g[i] = acc
+                        s += w[r, i] * acc
+                        res -= w[r, i] * a[i]
+                else:
+                    c = r - 3
+                    for i in range(6):
+                        g[i] = pf[6 * i + c] * wv
+                    s += wv * g[c]
+                    res -= wv * a[c]
+                inv_s = 1.0 / s
+                gain = res * inv_s
+                for i in range(6):
+                    a[i] += g[i] * gain
+                for i in range(6):
+                    hi = g[i] * inv_s
+                    for j in range(i, 6):
+                        pij = pf[6 * i + j] - hi * g[j]
+                        pf[6 * i + j] = pij
+                        pf[6 * j + i] = pij
+            if frozen:
+                for i in range(36):
+                    pf[i] = p_saved[i]
+        out[k, 21] = 1.0 if ok else 0.0
+        # sandwich covariance diagonal: dt/(2 lam) sum_r sig2_r (P w_r)_i^2
+        lam_eff = max(lam, 0.1)
+        for r in range(N_OUT):
+            var_r = sig2[0, r]
+            if var_r > 0.0:
+                rho = min(max(sig2[1, r] / var_r, 0.0), 0.99)
+                var_r *= (1.0 + rho) / (1.0 - rho)
+            if r < 3:
+                for i in range(6):
+                    acc = 0.0
+                    for j in range(6):
+                        acc += pf[6 * i + j] * w[r, j]
+                    pw[r, i] = acc
+            else:
+                for i in range(6):
+                    pw[r, i] = pf[6 * i + r - 3] * wv
+            var[r] = var_r
+        scale = dt / (2.0 * lam_eff)
+        for i in range(6):
+            acc = 0.0
+            for r in range(N_OUT):
+                acc += var[r] * pw[r, i] * pw[r, i]
+            out[k, 6 + i] = math.sqrt(acc * scale)
+            out[k, i] = a[i]
+        for i in range(4):
+            out[k, 12 + i] = fz[i]
+        fzf = fz[0] + fz[1]
+        fzr = fz[2] + fz[3]
+        sf = fz[0] / fzf if fzf > 0 else 0.5
+        sr = fz[2] / fzr if fzr > 0 else 0.5
+        fy0 = a[4] * sf
+        fy2 = a[5] * sr
+        out[k, 16] = fy0
+        out[k, 17] = a[4] - fy0
+        out[k, 18] = fy2
+        out[k, 19] = a[5] - fy2
+        out[k, 20] = lam
 
 
 @njit(cache=True)
@@ -484,6 +698,38 @@ class ForceEstimate:
         return pd.DataFrame(cols, index=index)
 
 
+class ForceSample:
+    """The estimates of one streaming step: the fields of a one-row :class:`ForceEstimate`
+    (same names, shapes (1, k) / (1,), units and signs), each a view of the step's own output
+    row taken on access (building eight views per step cost more than the kernel).
+    """
+
+    __slots__ = ("_out", "_n")
+
+    def __init__(self, out: np.ndarray, n: int):
+        self._out = out
+        self._n = n
+
+    fx = property(lambda self: self._out[:, :4], doc="(1, 4) [N] ISO-W, traction +")
+    fy_axle = property(lambda self: self._out[:, 4:6], doc="(1, 2) [N] front, rear; left +")
+    fy = property(lambda self: self._out[:, 2 * self._n + 4:2 * self._n + 8], doc="(1, 4) [N]")
+    fz = property(lambda self: self._out[:, 2 * self._n:2 * self._n + 4], doc="(1, 4) [N]")
+    fres = property(lambda self: self._out[:, 6] if self._n == 7 else None, doc="(1,) [N]")
+    fx_sd = property(lambda self: self._out[:, self._n:self._n + 4], doc="(1, 4) [N]")
+    fy_axle_sd = property(lambda self: self._out[:, self._n + 4:self._n + 6], doc="(1, 2) [N]")
+    lam = property(lambda self: self._out[:, 2 * self._n + 8], doc="(1,) [1/s]")
+    valid = property(lambda self: self._out[:, 2 * self._n + 9] != 0.0, doc="(1,) bool")
+
+    def to_estimate(self) -> ForceEstimate:
+        """The same numbers as a one-row :class:`ForceEstimate`."""
+        return ForceEstimate(**{f.name: getattr(self, f.name)
+                                for f in dataclasses.fields(ForceEstimate)})
+
+    def to_frame(self, index=None) -> pd.DataFrame:
+        """One row of the contract's est_ columns (:meth:`ForceEstimate.to_frame`)."""
+        return self.to_estimate().to_frame(index)
+
+
 class ForceEstimator:
     """Streaming tyre-force estimator: ``step(sample)`` per sample, or ``run(raw)`` on a block.
 
@@ -496,40 +742,52 @@ class ForceEstimator:
                  config: ForceEstimatorConfig = DEFAULT_CONFIG):
         self.config = config
         self.dt = float(dt)
-        self.set_vehicle(vehicle)
         n = config.n_unknowns
-        self.a = np.zeros(n)
-        self.p = np.diag(P0_PUBLISHED[:n] * config.p0_scale)
-        self.sig2 = np.zeros((3, N_OUT))
-        self.svf_state = svf_initial_state(N_RAW)
-        self.hold = np.zeros(N_RAW)
+        # parameters and state each in one packed vector (see _forces_run6); the attributes
+        # below are views into them
+        self._cfg = np.zeros(N_CFG)
+        self._veh = self._cfg[CFG_VEH:CFG_VEH + 11]
+        self._prm = self._cfg[CFG_PRM:CFG_PRM + 5]
+        self._svf = self._cfg[CFG_SVF:].reshape(N_RAW, 8)
+        layout = state_layout(n)
+        self._state = np.zeros(layout["size"][0])
+        views = {name: self._state[off:off + int(np.prod(shape))].reshape(shape)
+                 for name, (off, shape) in layout.items() if name != "size"}
+        self.a = views["a"]
+        self.p = views["p"]
+        self.sig2 = views["sig2"]
+        self.svf_state = views["svf"]
+        self.hold = views["hold"]
+        self.p[:] = np.diag(P0_PUBLISHED[:n] * config.p0_scale)
+        self.svf_state[:] = svf_initial_state(N_RAW)
+        self.set_vehicle(vehicle)
         self._auto = config.wheel_hz == "auto"
         self._auto_left = max(int(round(config.noise_window / self.dt)), 2) if self._auto else 0
         self._auto_buf: list[np.ndarray] = []
         self.wheel_hz = AUTO_MIN_HZ if self._auto else (config.wheel_hz or config.svf_hz)
         self._set_filters()
         rls_mode = {"vef": "vef", "fixed": "fixed", "ls": "vef", "vef-freeze": "vef-freeze"}
-        self._prm = RLSConfig(mode=rls_mode[config.method], dt=self.dt, lam0=config.lam0,
-                              k0=config.k0, lam_fixed=config.lam_fixed).params()
+        self._prm[:] = RLSConfig(mode=rls_mode[config.method], dt=self.dt, lam0=config.lam0,
+                                 k0=config.k0, lam_fixed=config.lam_fixed).params()
         self._sd_alpha = 1.0 - math.exp(-self.dt / config.sd_tau)
+        self._cfg[CFG_SD_ALPHA] = self._sd_alpha
+        self._cfg[CFG_FILTER_ALL] = 1.0 if config.filter_all else 0.0
         self._method = 1 if config.method == "ls" else 0
-        self._n_out = 2 * n + 9
+        # the default problem (six unknowns, RLS) runs the specialised kernel
+        self._fast = n == 6 and self._method == 0
+        self._n_out = 2 * n + 10
         self._row = np.empty((1, N_RAW))
-        # column selections of the kernel's output row per field (ints give the 1-D fields)
-        self._slices = (slice(0, 4), slice(4, 6), slice(2 * n + 4, 2 * n + 8),
-                        slice(2 * n, 2 * n + 4), 6 if config.fres else 0, slice(n, n + 4),
-                        slice(n + 4, n + 6), 2 * n + 8)
 
     def set_vehicle(self, vehicle: VehicleParams) -> None:
         """Change the believed parameters (e.g. after identification); the state is kept."""
         self.vehicle = vehicle
-        self._veh = vehicle_vector(vehicle)
+        self._veh[:] = vehicle_vector(vehicle)
 
     def _set_filters(self) -> None:
         hz = np.full(N_RAW, self.config.svf_hz)
         hz[1] = self.config.yaw_hz or self.config.svf_hz
         hz[4:8] = self.wheel_hz
-        self._svf = np.ascontiguousarray(np.stack([_svf_packed(float(f), self.dt) for f in hz]))
+        self._svf[:] = np.stack([_svf_packed(float(f), self.dt) for f in hz])
 
     def run(self, raw: np.ndarray) -> ForceEstimate:
         """Process raw channels (N, 16) in the order of :func:`_raw_matrix`; state carried on.
@@ -545,20 +803,24 @@ class ForceEstimator:
         sample (bumpless: no step in the wheel acceleration at the switch).
         """
         raw = np.ascontiguousarray(raw, dtype=float)
+        out = np.empty((raw.shape[0], self._n_out))
+        self._run_into(raw, out)
+        return self._estimate(out)
+
+    def _run_into(self, raw, out) -> None:
+        """The kernel over raw (N, 16) into out (N, n_out), with the automatic wheel cut-off
+        decided after the first noise_window seconds."""
         n_samples = raw.shape[0]
-        out = np.empty((n_samples, self._n_out))
-        out_ok = np.empty(n_samples, dtype=np.bool_)
         k = 0
         if self._auto_left > 0:
             k = min(self._auto_left, n_samples)
-            self._kernel(raw[:k], out[:k], out_ok[:k])
+            self._kernel(raw[:k], out[:k])
             self._auto_buf.append(raw[:k, 4:8].copy())
             self._auto_left -= k
             if self._auto_left == 0:
                 self._choose_wheel_cutoff()
         if k < n_samples:
-            self._kernel(raw[k:], out[k:], out_ok[k:])
-        return self._estimate(out, out_ok)
+            self._kernel(raw[k:], out[k:])
 
     def _choose_wheel_cutoff(self) -> None:
         history = np.ascontiguousarray(np.concatenate(self._auto_buf))
@@ -567,11 +829,19 @@ class ForceEstimator:
         if om.shape[0] < 20:
             return
         tk = np.arange(om.shape[0]) * self.dt
-        coef = np.polynomial.polynomial.polyfit(tk, om, 1)
-        resid = om - np.polynomial.polynomial.polyval(tk, coef).T
-        from contactpatch.estimators.svf import svf_filter
-
-        d = svf_filter(resid, self.config.svf_hz, self.dt).dx[om.shape[0] // 4:]
+        # linear trend per wheel, least squares in closed form, and the memoised filter
+        # coefficients: no BLAS call (np.polyfit's LAPACK and expm's matrix products woke the
+        # BLAS threads, whose spin-wait then cost as much CPU as the whole estimator)
+        tc = tk - tk.mean()
+        dev = om - om.mean(axis=0)
+        slope = np.sum(tc[:, None] * dev, axis=0) / np.sum(tc * tc)
+        resid = np.ascontiguousarray(dev - tc[:, None] * slope)
+        c50 = np.ascontiguousarray(np.tile(_svf_packed(float(self.config.svf_hz), self.dt),
+                                           (4, 1)))
+        d = np.empty_like(resid)
+        _svf_run(resid, c50, svf_initial_state(4), np.empty_like(resid), d,
+                 np.empty(resid.shape, dtype=np.bool_))
+        d = d[om.shape[0] // 4:]
         n50 = self.vehicle.jw / self.vehicle.rw * float(np.median(np.std(d, axis=0)))
         ratio = self.config.fx_noise_tol / max(n50, 1e-12)
         self.wheel_hz = float(np.clip(self.config.svf_hz * ratio ** (2 / 3), AUTO_MIN_HZ,
@@ -591,41 +861,41 @@ class ForceEstimator:
                  np.empty_like(history), np.empty(history.shape, dtype=np.bool_))
         self.svf_state[4:8] = state
 
-    def _kernel(self, raw, out, out_ok) -> None:
-        _forces_run(raw, self._svf, self.svf_state, self.hold, self.config.filter_all,
-                    self._veh, self.config.fres, self._method, self.a, self.p, self._prm,
-                    self.sig2, self._sd_alpha, out, out_ok)
+    def _kernel(self, raw, out) -> None:
+        if self._fast:
+            _forces_run6(raw, self._cfg, self._state, out)
+        else:
+            _forces_run(raw, self._svf, self.svf_state, self.hold, self.config.filter_all,
+                        self._veh, self.config.fres, self._method, self.a, self.p, self._prm,
+                        self.sig2, self._sd_alpha, out)
 
-    def _estimate(self, out, out_ok) -> ForceEstimate:
+    def _estimate(self, out) -> ForceEstimate:
         n = self.config.n_unknowns
         return ForceEstimate(fx=out[:, :4], fy_axle=out[:, 4:6], fy=out[:, 2 * n + 4:2 * n + 8],
                              fz=out[:, 2 * n:2 * n + 4],
                              fres=out[:, 6] if self.config.fres else None,
                              fx_sd=out[:, n:n + 4], fy_axle_sd=out[:, n + 4:n + 6],
-                             lam=out[:, 2 * n + 8], valid=out_ok)
+                             lam=out[:, 2 * n + 8], valid=out[:, 2 * n + 9] != 0.0)
 
-    def step(self, sample) -> ForceEstimate:
-        """One sample (mapping of contract channel -> value, SI); returns 1-row estimates.
+    def step(self, sample) -> ForceSample:
+        """One sample (mapping of contract channel -> value, SI); returns its estimates as a
+        :class:`ForceSample` (the fields of a one-row :class:`ForceEstimate`, same names and
+        shapes, taken on access from one fresh output row; ``to_estimate()`` gives the
+        ForceEstimate).
 
         One kernel call on the carried state (the same kernel as :meth:`run`, so a stream of
-        steps equals one batch bitwise); each call returns fresh arrays.
+        steps equals one batch bitwise); each call returns a fresh row.
         """
         row = self._row
         row[0] = _get_raw(sample)
-        if self._auto_left > 0:
-            return self.run(row)
         out = np.empty((1, self._n_out))
-        out_ok = np.empty(1, dtype=np.bool_)
-        self._kernel(row, out, out_ok)
-        # the fields as views of one fresh row; built without the frozen dataclass's
-        # per-field object.__setattr__ (a third of the step's time)
-        est = object.__new__(ForceEstimate)
-        est.__dict__.update(zip(_FIELDS, [out[:, s] for s in self._slices], strict=True),
-                            valid=out_ok)
-        if not self.config.fres:
-            est.__dict__["fres"] = None
-        return est
-
+        if self._auto_left > 0:
+            self._run_into(row, out)
+        elif self._fast:
+            _forces_run6(row, self._cfg, self._state, out)
+        else:
+            self._kernel(row, out)
+        return ForceSample(out, self.config.n_unknowns)
 
     def _filter(self, raw, finite, sig):
         """Fill sig (N, 21) from raw (N, 16): SVF on the filtered channels, hold elsewhere (the
@@ -661,8 +931,6 @@ def _svf_packed(fc: float, dt: float) -> np.ndarray:
     return _svf_packed_cached(fc, dt)
 
 
-_FIELDS = ("fx", "fy_axle", "fy", "fz", "fres", "fx_sd", "fy_axle_sd", "lam")
-"""ForceEstimate fields in the order of ``ForceEstimator._slices`` (then ``valid``)."""
 
 _RAW_COLS = ["steer_angle", "yaw_rate", "ax", "ay", *wheel_channels("omega"),
              *wheel_channels("drive_torque"), *wheel_channels("brake_torque")]
@@ -764,5 +1032,6 @@ def run(df: pd.DataFrame, meta: dict, options) -> pd.DataFrame:
     return frame
 
 
-__all__ = ["ForceEstimatorConfig", "ForceEstimator", "ForceEstimate", "estimate_forces",
+__all__ = ["ForceEstimatorConfig", "ForceEstimator", "ForceEstimate", "ForceSample",
+           "estimate_forces",
            "regressor", "vertical_loads", "run", "DEFAULT_CONFIG", "P0_PUBLISHED"]
