@@ -7,17 +7,31 @@ matrix form), and padasip's FilterRLS (single-output, so 7 ``adapt`` calls per s
 row-by-row work). Also the whole force estimator (filters + regressor + RLS) on a log.
 
 Run: ``python benchmarks/bench_rls.py [--quick]`` (prints; keep it short, the machine is shared).
-Rates are per CPU-second of this process (samples/s/core).
+Rates are per CPU-second of this process (samples/s/core), best of a few repeats. BLAS is held
+to one thread: everything measured is single-threaded, and the idle BLAS threads' spin-wait
+after a numpy call would otherwise be charged to whatever is timed next.
+
+Targets of issue 4 §6, stated there for "the estimation core": >= 1 M samples/s per core in
+batch, a streaming step <= 10 us from Python. The script prints them for the bare RLS core
+(generic kernel, dense random 7 x 6 problem) and for the whole force estimator (what a user
+runs: filters, loads, W, RLS, sd, Fy split), the latter also against its generic reference
+kernel, measured side by side.
 """
 
 from __future__ import annotations
 
-import sys
-import time
+import os
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MKL_NUM_THREADS", "1")
 
-from contactpatch.estimators.rls import RLSConfig, RLSFilter, RLSState, rls_batch
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from contactpatch.estimators.rls import RLSConfig, RLSFilter, RLSState, rls_batch  # noqa: E402
 
 
 def problem(n_samples: int, seed: int = 0):
@@ -91,13 +105,19 @@ def main(quick: bool = False) -> None:
     except ImportError:
         pass
 
-    print("VEF-RLS, p = 7 outputs, n = 6 unknowns per sample")
+    def verdict(ok: bool) -> str:
+        return "meets" if ok else "MISSES"
+
+    print(f"load average {os.getloadavg()[0]:.2f} (2 cores shared); rates per CPU-second")
+    print("Estimation core: VEF-RLS, p = 7 outputs, n = 6 unknowns per sample (dense random W)")
     print(f"  numba batch kernel      {rate_batch / 1e6:8.2f} M samples/s "
-          f"(1 h at 1 kHz in {3.6e6 / rate_batch:.2f} s)")
+          f"(1 h at 1 kHz in {3.6e6 / rate_batch:.2f} s)  "
+          f"{verdict(rate_batch >= 1e6)} >= 1 M/s batch")
     print(f"  streaming step()        {us_step:8.2f} us/sample from Python "
-          f"({1e6 / us_step / 1e3:.0f} k samples/s)")
+          f"({1e6 / us_step / 1e3:.0f} k samples/s)  {verdict(us_step <= 10)} <= 10 us")
     print(f"  numpy, same update      {rate_np / 1e3:8.2f} k samples/s   "
-          f"batch is {rate_batch / rate_np:,.0f}x faster")
+          f"batch is {rate_batch / rate_np:,.0f}x faster, step() "
+          f"{1e6 / rate_np / us_step:.0f}x")
     print(f"  padasip FilterRLS x7    {rate_pa / 1e3:8.2f} k samples/s   "
           f"batch is {rate_batch / rate_pa:,.0f}x faster")
 
@@ -105,6 +125,7 @@ def main(quick: bool = False) -> None:
     import pandas as pd
 
     from contactpatch.conventions import WHEELS
+    from contactpatch.estimators import forces
     from contactpatch.estimators.forces import _RAW_COLS, ForceEstimator, estimate_forces
     from contactpatch.vehicle.params import load_vehicle
 
@@ -119,12 +140,25 @@ def main(quick: bool = False) -> None:
     df = pd.DataFrame(cols)
     car = load_vehicle()
     estimate_forces(df.iloc[:1000], car)
-    t_fe = best_of(lambda: estimate_forces(df, car), 2)
+    t_fe = best_of(lambda: estimate_forces(df, car), 3)
     rate_fe = n_log / t_fe
-    print("Whole force estimator (SVF + loads + W + VEF-RLS + sd + Fy split), synthetic log")
+
+    # the same log through the generic reference kernel (same numbers bitwise)
+    raw = forces._raw_matrix(df)
+
+    def generic():
+        est = ForceEstimator(car, 1e-3)
+        est._fast = False
+        est.run(raw)
+
+    generic()
+    rate_gen = n_log / best_of(generic, 2)
+    print("Whole force estimator (SVF + loads + W + VEF-RLS + sd + Fy split), synthetic 1 kHz log")
     print(f"  estimate_forces batch   {rate_fe / 1e6:8.2f} M samples/s "
-          f"(1 h at 1 kHz in {3.6e6 / rate_fe:.2f} s; {rate_fe / rate_batch:.2f} x the bare "
-          "RLS kernel; target >= 1 M/s)")
+          f"(1 h at 1 kHz in {3.6e6 / rate_fe:.2f} s)  {verdict(rate_fe >= 1e6)} >= 1 M/s batch; "
+          f"{rate_fe / rate_batch:.2f} x the bare RLS core")
+    print(f"  generic kernel          {rate_gen / 1e6:8.2f} M samples/s   "
+          f"the specialised kernel is {rate_fe / rate_gen:.2f}x faster")
 
     # streaming: one step(dict) per sample, after the 0.5 s automatic cut-off window
     est = ForceEstimator(car, 1e-3)
@@ -138,10 +172,10 @@ def main(quick: bool = False) -> None:
         for rec in rest:
             step(rec)
 
-    us_fe = 1e6 * best_of(stream_fe, 2) / len(rest)
+    us_fe = 1e6 * best_of(stream_fe, 3) / len(rest)
     print(f"  ForceEstimator.step()   {us_fe:8.2f} us/sample from Python "
-          f"({us_fe / us_step:.1f} x RLSFilter.step; target <= 10 us)")
-
+          f"(a dict of 16 channels in, a ForceSample out)  {verdict(us_fe <= 10)} <= 10 us; "
+          f"{us_fe / us_step:.1f} x RLSFilter.step")
 
 if __name__ == "__main__":
     main(quick="--quick" in sys.argv)
