@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from contactpatch.conventions import WHEELS
 from contactpatch.estimators.friction_peak import PeakOptions, identify_log
@@ -201,3 +202,114 @@ def friction_study(surfaces=("asphalt_dry", "asphalt_wet", "cobblestone_dry", "s
         title=f"Friction-peak study: straight braking, {tyre_model} tyre, noise {noise}, "
               f"seed {seed} (Tables 8.4/8.5 format)",
         data=data, kind="friction", notes=PUBLISHED)
+
+
+# ---------------------------------------------------------------------------------------------
+# Information bound on lambda* from one braking event (issue 5 §5, paper noise)
+# ---------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def _corner_omega(th, torque, v, fz, sigma, w0, k0, dt, jw, rw, f_roll, sub):
+    """Wheel speed [rad/s] of a single corner on a Burckhardt curve, one value per input row.
+
+    J domega/dt = torque + R Fz (mu(lam) - f_roll), mu = th1 (1 - e^-th2 lam) - th3 lam with the
+    braking slip lam = -kappa of the relaxed slip sigma dkappa/dt = omega R - v - max(v, 1) kappa
+    (exact exponential step for kappa, explicit Euler for omega, ``sub`` steps per row).
+    torque: drive minus brake torque [N m]; v: wheel-centre speed [m/s]; fz [N]; sigma [m]."""
+    n = torque.shape[0]
+    out = np.empty(n)
+    w = w0
+    k = k0
+    h = dt / sub
+    for i in range(n):
+        vg = max(abs(v[i]), 1.0)
+        dec = math.exp(-vg * h / sigma[i])
+        for _ in range(sub):
+            lam = -k
+            mu = th[0] * (1.0 - math.exp(-th[1] * lam)) - th[2] * lam
+            w = max(w + h * (torque[i] + rw * fz[i] * (mu - f_roll)) / jw, 0.0)
+            kss = (w * rw - v[i]) / vg
+            k = kss + (k - kss) * dec
+        out[i] = w
+    return out
+
+
+def _bound_inputs(df: pd.DataFrame, meta: dict, wheel: str, event_rows):
+    """(theta, torque, v, fz, sigma, w0, k0, dt, vehicle, rows) of one wheel's braking event."""
+    from contactpatch.estimators.friction_samples import _sigma_table
+    from contactpatch.tyre.friction import surface
+
+    vp = vehicle_from_meta(meta)
+    w = WHEELS.index(wheel)
+    if event_rows is None:
+        res = identify_log(df, vp, df["true_vx"].to_numpy(float), PeakOptions())
+        evs = [e for e in res.events if e.wheel == w]
+        if not evs:
+            raise ValueError(f"no braking event on wheel {wheel}")
+        ev = evs[0]
+        # the event's 200 Hz samples average the 1 kHz rows of their decimation windows
+        step = int(res.samples.index[1] - res.samples.index[0])
+        event_rows = (int(res.samples.index[ev.start]) - step + 1,
+                      int(res.samples.index[ev.stop - 1]) + 1)
+    i0, i1 = event_rows
+    s = surface(_road(meta))
+    th = np.array([s.c1, s.c2, s.c3], dtype=float)
+    col = lambda stem: df[f"{stem}_{wheel}"].to_numpy(float)[i0:i1]  # noqa: E731
+    torque = np.ascontiguousarray(col("drive_torque") - col("brake_torque"))
+    v = np.ascontiguousarray(df["true_vx"].to_numpy(float)[i0:i1])
+    fz = np.ascontiguousarray(col("true_fz"))
+    sigma = np.ascontiguousarray(np.interp(fz, *_sigma_table(vp)))
+    k0 = float(df[f"true_kappa_{wheel}"].iloc[i0])
+    w0 = float(df["true_vx"].iloc[i0]) * (1.0 + k0) / vp.rw
+    dt = float(np.median(np.diff(df["t"].to_numpy(float))))
+    return th, torque, v, fz, sigma, w0, k0, dt, vp, (i0, i1)
+
+
+def corner_omega(df: pd.DataFrame, meta: dict, wheel: str = "fl", theta=None, event_rows=None,
+                 substeps: int = 4) -> np.ndarray:
+    """Single-corner model's wheel speed [rad/s] over one braking event of a bench log.
+
+    Driven by the log's brake/drive torque, true speed and true load (Burckhardt curve of the
+    log's road, or ``theta`` = [th1, th2, th3]); the rows are ``event_rows`` (i0, i1) or the
+    wheel's first braking event. The model behind :func:`lambda_star_bound`."""
+    th, tq, v, fz, sig, w0, k0, dt, vp, _ = _bound_inputs(df, meta, wheel, event_rows)
+    th = th if theta is None else np.asarray(theta, dtype=float)
+    return _corner_omega(th, tq, v, fz, sig, w0, k0, dt, vp.jw, vp.rw, vp.f_roll, substeps)
+
+
+def lambda_star_bound(df: pd.DataFrame, meta: dict, wheel: str = "fl",
+                      omega_noise_pct: float = 5.0, event_rows=None) -> dict:
+    """Cramér-Rao lower bound on the sd of lambda* from the wheel speed of one braking event.
+
+    Bench log with the Burckhardt tyre on a uniform road (its curve gives the true
+    theta = [th1, th2, th3]). Output-error model: the measured wheel speed is the single-corner
+    wheel speed (:func:`corner_omega`) plus white noise of sd ``omega_noise_pct``/3 % of
+    max|omega| at the log's rate (the project's reading of the paper noise, METHODS §B; the
+    sensors' 50 Hz filter is known and leaves the signal band, so it adds no information and
+    is left out). The bound is optimistic on purpose: brake torque, speed, load and relaxation
+    length are known exactly, the curve family is right and only three numbers are unknown.
+    Fisher information F = S^T S / sd^2 with S = d omega/d theta (central differences);
+    sd(lambda*) = sqrt(g^T F^-1 g), g = d lambda*/d theta.
+
+    Returns {"lam_star", "sd", "sd_pct" (100 sd/lambda*), "sd_omega" [rad/s], "rows" (i0, i1),
+    "model_error" (max |model - log omega| [rad/s] on a noise-free log)}."""
+    th, tq, v, fz, sig, w0, k0, dt, vp, rows = _bound_inputs(df, meta, wheel, event_rows)
+    args = (tq, v, fz, sig, w0, k0, dt, vp.jw, vp.rw, vp.f_roll, 4)
+    om = _corner_omega(th, *args)
+    sens = np.empty((len(om), 3))
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = 1e-5 * th[j]
+        sens[:, j] = (_corner_omega(th + d, *args) - _corner_omega(th - d, *args)) / (2 * d[j])
+    om_true = (df["true_vx"].to_numpy(float) * (1.0 + df[f"true_kappa_{wheel}"].to_numpy(float))
+               / vp.rw)
+    sd_w = omega_noise_pct / 300.0 * float(np.max(np.abs(om_true)))
+    fisher = sens.T @ sens / sd_w ** 2
+    t1, t2, t3 = th
+    lam = math.log(t1 * t2 / t3) / t2
+    g = np.array([1.0 / (t1 * t2), (1.0 - t2 * lam) / t2 ** 2, -1.0 / (t3 * t2)])
+    sd = float(np.sqrt(g @ np.linalg.solve(fisher, g)))
+    log_om = df[f"omega_{wheel}"].to_numpy(float)[rows[0]:rows[1]]
+    return {"lam_star": float(lam), "sd": sd, "sd_pct": float(100.0 * sd / lam), "sd_omega": sd_w,
+            "rows": rows, "model_error": float(np.max(np.abs(om - log_om)))}
