@@ -399,3 +399,69 @@ def test_streaming_sample_is_a_one_row_estimate(car, synth):
     assert one.valid.dtype == np.bool_ and one.fres is None
     frame = first.to_frame()
     assert len(frame) == 1 and "est_fy_front_sd" in frame.columns
+
+
+# ---------------------------------------------------------------------------------------------
+# Issue 4 §3, honestly: VEF with one setting against a sweep of fixed forgetting factors
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def forgetting_table(bench_runs, car):
+    from contactpatch.evaluate.forces import forgetting_sweep
+
+    cases = {}
+    for name in MANOEUVRES:
+        cases[f"{name}/clean"] = (bench_runs[name, "none"], car)
+        cases[f"{name}/noise"] = (bench_runs[name, "paper"], car)
+        cases[f"{name}/param"] = (bench_runs[name, "none"], car.perturbed(**PARAM_ERROR))
+    return forgetting_sweep(cases)
+
+
+def _table(df):
+    return "\n" + df.round(4).to_string()
+
+
+def test_vef_rate_never_varies_on_the_bench_so_it_equals_fixed_forgetting_at_that_rate(
+        forgetting_table):
+    """W(delta) has full rank at every sample and depends on the steer angle only (not on
+    speed, wheel slip or the ABS/VDC brake steps), so the bounded-gain law settles within
+    milliseconds and its rate stays put: spread < 1e-3 of the median (measured <= 2e-4) on
+    all nine cases. Fixed forgetting at that median rate then reproduces the VEF's NRMSE to
+    1e-3 relative (measured <= 1e-4; only the first milliseconds, P(0) -> equilibrium, differ)."""
+    t = forgetting_table
+    vef = t[t.setting == "vef"].set_index(["case", "kind"])
+    same = t[t.setting == "fixed@vef"].set_index(["case", "kind"])
+    assert (vef.lam_spread < 1e-3).all(), _table(vef[["lam", "lam_spread"]])
+    rel = (same.nrmse / vef.nrmse - 1.0).abs()
+    assert (rel < 1e-3).all(), _table(pd.DataFrame({"vef": vef.nrmse, "fixed@vef": same.nrmse}))
+
+
+def test_vef_one_setting_against_the_fixed_factor_sweep(forgetting_table):
+    """The statement in the estimator's docstring, with the numbers of the sweep (regret =
+    NRMSE over the best fixed factor of the grid chosen per case in hindsight):
+
+    * axle Fy: VEF within 15 % of the best in hindsight on every case (measured <= 1.105);
+      Fx under the paper's noise within 10 % (measured <= 1.056);
+    * on the mean regret over the nine cases VEF beats every factor >= 0.85, MATLAB's
+      typical 0.99 by far (fixed 0.99: 18.6 Fx, 4.9 Fy; VEF 1.59, 1.03);
+    * but it does NOT beat every single fixed factor: on the clean runs the only error is lag
+      and faster forgetting wins; the best single factor of the grid (by worst regret) has
+      less than half the VEF's worst Fx regret (measured 1.09 at f = 0.3-0.4 vs 4.07)."""
+    from contactpatch.evaluate.forces import sweep_summary
+
+    t = forgetting_table
+    vef = t[t.setting == "vef"]
+    fy = vef[vef.kind == "fy_axle"]
+    assert (fy.regret <= 1.15).all(), _table(fy[["case", "nrmse", "regret"]])
+    fx_noise = vef[(vef.kind == "fx") & vef.case.str.endswith("/noise")]
+    assert (fx_noise.regret <= 1.10).all(), _table(fx_noise[["case", "nrmse", "regret"]])
+    summ = sweep_summary(t)
+    fixed = summ.loc[[i for i in summ.index if i.startswith("fixed ")]]
+    factor = fixed.index.str.removeprefix("fixed ").astype(float)
+    slow = fixed[factor >= 0.85]
+    beaten = (slow["mean"]["fx"] > summ.loc["vef", ("mean", "fx")]) & (
+        slow["mean"]["fy_axle"] > summ.loc["vef", ("mean", "fy_axle")])
+    assert beaten.all(), _table(summ)
+    best_worst = fixed["worst"]["fx"].min()
+    assert best_worst < 0.5 * summ.loc["vef", ("worst", "fx")], _table(summ)

@@ -37,6 +37,33 @@ residuals: an approximate 1-sigma, not a guarantee (calibration numbers in the r
 **Invalid samples.** A non-finite value in any used channel: the filters hold that channel's last
 valid value, the RLS update is skipped (estimates held), and ``est_forces_valid`` is False for that
 row. The output never contains NaN.
+
+**Variable vs fixed forgetting (issue 4 §3), measured.** On the three bench manoeuvres, each
+clean, with the paper's noise and with m +10 %, Iz +7 %, Lf +7 % (nine cases; sweep
+:func:`contactpatch.evaluate.forces.forgetting_sweep`, per-sample factors 0.1 ... 0.9999, tests
+``test_vef_*sweep*`` / ``*never_varies*``):
+
+* The variable rate never varies. W(delta) has full rank at every sample and depends on the steer
+  angle only (not on speed, slip or the ABS/VDC brake steps of mu-split), so the bounded-gain law
+  settles within milliseconds and stays at lambda_eq = 192 1/s (177 1/s with the parameter error;
+  spread <= 2e-4 of it), i.e. a per-sample factor of 0.825 at 1 kHz. Fixed forgetting at that rate
+  gives the same NRMSE to 1e-4 relative: here VEF *is* fixed forgetting at lambda_eq.
+* Against the MATLAB-typical factor 0.99 (lambda = 10 1/s) VEF wins on every case (tests
+  ``test_vef_beats_matlab_like_*``), and on the mean regret over the nine cases (NRMSE over the
+  best fixed factor chosen per case in hindsight) it beats every factor >= 0.85: that is the rate,
+  not its variability.
+* With one setting VEF is within 11 % of the best fixed factor in hindsight on axle Fy in every
+  case and within 6 % on Fx under noise, but up to 4x on Fx in the clean runs (mu-split: NRMSE
+  0.56 % vs 0.14 %), where lag is the only error and the fastest forgetting wins. So VEF does NOT
+  beat every single fixed factor used for all nine: f = 0.3-0.4 (lambda ~ 1000 1/s, close to the
+  memoryless LS) has worst regrets 1.09 (Fx) / 1.12 (Fy) against the VEF default's 4.07 / 1.10.
+  The best factor per manoeuvre (mean regret over its three cases): step-steer 0.4,
+  brake-lane-change 0.1, mu-split 0.2. The defaults were not retuned on this finding.
+
+**Speed.** The default problem (six unknowns, RLS) runs :func:`_forces_run6`, a specialisation of
+the generic reference kernel :func:`_forces_run` that gives the same numbers bitwise (tested);
+figures in ``benchmarks/bench_rls.py`` (~1.4 M samples/s per core in batch, a streaming
+:meth:`ForceEstimator.step` ~5 us).
 """
 
 from __future__ import annotations

@@ -107,3 +107,65 @@ def evaluate(df: pd.DataFrame, meta: dict) -> list[MetricTable]:
         f"identify_params={est_meta.get('identify_params', False)}",
     )
     return [MetricTable(title=title, data=pd.DataFrame(rows), notes=notes, kind="forces")]
+
+
+SWEEP_FACTORS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.93, 0.95, 0.97, 0.98,
+                 0.99, 0.995, 0.999, 0.9999)
+"""Per-sample forgetting factors f of the fixed-forgetting sweep (lambda = -ln(f)/dt); the
+VEF default settles at lambda ~ 192 1/s, f ~ 0.825 at 1 kHz, inside the grid."""
+
+
+def forgetting_sweep(cases: dict, factors=SWEEP_FACTORS, kinds=("fx", "fy_axle"),
+                     settle: float = SETTLE_S) -> pd.DataFrame:
+    """VEF (one setting, the estimator's defaults) against fixed forgetting over a grid of
+    per-sample factors, on each case, scored by NRMSE % (:func:`force_metrics`).
+
+    cases: ``{name: (log DataFrame with truth, believed VehicleParams)}``. Rows per case and
+    kind: ``setting`` "vef", "fixed" (one per factor), "fixed@vef" (fixed at the VEF's median
+    rate after ``settle``: the equivalence check) and "ls" (memoryless, the f -> 0 limit);
+    columns ``case, kind, setting, factor, lam`` [1/s] ``, nrmse`` [%] ``, regret`` (NRMSE over
+    the best fixed factor of the grid for that case and kind, chosen in hindsight) ``,
+    lam_spread`` (VEF rows: (max - min)/median of its rate after ``settle``).
+    """
+    from contactpatch.estimators.forces import ForceEstimatorConfig, estimate_forces
+
+    rows = []
+    for name, (df, vehicle) in cases.items():
+        t = df["t"].to_numpy(dtype=float)
+        dt = float(np.median(np.diff(t)))
+
+        def score(cfg, df=df, vehicle=vehicle):
+            est = estimate_forces(df, vehicle, cfg)
+            k = force_metrics(pd.concat([df, est.to_frame(index=df.index)], axis=1), settle)
+            return k["kinds"], est
+
+        runs = []
+        vef, est = score(ForceEstimatorConfig())
+        lam = est.lam[t >= t[0] + settle]
+        lam_med = float(np.median(lam))
+        spread = float((lam.max() - lam.min()) / lam_med)
+        runs.append(("vef", np.exp(-lam_med * dt), lam_med, vef, spread))
+        for f in factors:
+            lam_f = -float(np.log(f)) / dt
+            runs.append(("fixed", f, lam_f, score(ForceEstimatorConfig(
+                method="fixed", lam_fixed=lam_f))[0], np.nan))
+        runs.append(("fixed@vef", np.exp(-lam_med * dt), lam_med, score(ForceEstimatorConfig(
+            method="fixed", lam_fixed=lam_med))[0], np.nan))
+        runs.append(("ls", 0.0, np.inf, score(ForceEstimatorConfig(method="ls"))[0], np.nan))
+        for kind in kinds:
+            best = min(r[3][kind]["nrmse"] for r in runs if r[0] == "fixed")
+            for setting, f, lam_s, k, spr in runs:
+                rows.append({"case": name, "kind": kind, "setting": setting, "factor": f,
+                             "lam": lam_s, "nrmse": k[kind]["nrmse"],
+                             "regret": k[kind]["nrmse"] / best, "lam_spread": spr})
+    return pd.DataFrame(rows)
+
+
+def sweep_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """Per setting (and factor) and kind of a :func:`forgetting_sweep` table: the worst and
+    mean regret over the cases (1 = as good as the best fixed factor chosen per case)."""
+    keyed = table.assign(label=np.where(table["setting"] == "fixed",
+                                        "fixed " + table["factor"].map("{:g}".format),
+                                        table["setting"]))
+    grp = keyed.groupby(["label", "kind"], sort=False)["regret"]
+    return pd.DataFrame({"worst": grp.max(), "mean": grp.mean()}).unstack("kind")
