@@ -146,3 +146,34 @@ def test_cli_estimate_then_evaluate_prints_the_friction_table(tmp_path):
 
     # refuses to overwrite without --force (main() turns the InputError into exit code 2)
     assert isinstance(res.exception, InputError) and "--force" in str(res.exception)
+
+
+def _sensor_filtered(road: str):
+    """The noise-free log with the paper's 50 Hz output filter on the measured channels only
+    (omega, ax, ay, yaw rate, vx_ref; torques unfiltered, as the bench's paper noise does)."""
+    from contactpatch.bench.sensors import lowpass
+
+    sim = run(road)
+    df = sim.table.copy()
+    for c in ("ax", "ay", "yaw_rate", "vx_ref", "omega_fl", "omega_fr", "omega_rl", "omega_rr"):
+        df[c] = lowpass(df[c].to_numpy(float), 1000.0, 50.0)
+    return df, {**sim.meta, "sensors": {"lowpass_hz": 50.0}}
+
+
+def test_torques_aligned_with_the_sensor_filter_remove_its_lambda_star_bias():
+    """The sensors' 50 Hz filter delays omega by ~4.5 ms but not the brake torque; paired as
+    they are, the noise-free RLS lambda* is biased by +5 .. +9 % (measured dry/wet/cobblestone,
+    measured v). With the torques through the same filter (``torque_lowpass_hz``, read from the
+    log's metadata) the bias goes (measured within 1.5 %; asserted 2.5 %, the noise-free bound
+    of this file's other test less the unfiltered run's 0.5 %)."""
+    from contactpatch.estimators.friction_peak import PeakOptions
+
+    aligned, raw = {}, {}
+    for road in ("asphalt_dry", "asphalt_wet", "cobblestone_dry"):
+        df, meta = _sensor_filtered(road)
+        a = ef.friction_table(df, meta, methods=("rls",), wheels=("fl",))
+        r = ef.friction_table(df, meta, methods=("rls",), wheels=("fl",), options=PeakOptions())
+        aligned[road] = a["lambda %"].abs().max()
+        raw[road] = r["lambda %"].min()
+    assert max(aligned.values()) <= 2.5, aligned
+    assert min(raw.values()) > 4.0, raw

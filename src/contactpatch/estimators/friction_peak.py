@@ -60,6 +60,7 @@ from contactpatch.estimators.friction_samples import (
     FrictionSamples,
     SampleOptions,
     compute_samples,
+    sensor_lowpass_hz,
 )
 from contactpatch.vehicle.params import VehicleParams
 
@@ -315,6 +316,13 @@ def to_columns(result: FrictionPeakResult, n_rows: int) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
+def options_for_log(meta: dict | None) -> PeakOptions:
+    """Default :class:`PeakOptions` for a log: the torque channels pass the sensor chain's
+    low-pass recorded in (or implied by) its metadata (``friction_samples.sensor_lowpass_hz``),
+    so that they line up with the filtered wheel speeds."""
+    return PeakOptions(samples=SampleOptions(torque_lowpass_hz=sensor_lowpass_hz(meta)))
+
+
 def speed_for_friction(df: pd.DataFrame, meta: dict, options) -> np.ndarray:
     """Vehicle speed [m/s] for the friction samples from ``options.speed_source``."""
     src = getattr(options, "speed_source", "estimated")
@@ -340,5 +348,5 @@ def run(df: pd.DataFrame, meta: dict, options) -> pd.DataFrame:
     options: :class:`contactpatch.estimators.EstimateOptions` (vehicle, speed_source, previous).
     """
     v = speed_for_friction(df, meta, options)
-    res = identify_log(df, options.vehicle, v, PeakOptions())
+    res = identify_log(df, options.vehicle, v, options_for_log(meta))
     return to_columns(res, len(df))

@@ -73,7 +73,12 @@ class SampleOptions:
     relaxation: refer the slip to the tyre's first-order longitudinal relaxation (sigma_kappa
     of the believed .tir at the estimated load), as the force does; False: kinematic slip;
     load_lag_s: first-order lag [s] of the accelerations in the load transfer (body pitch and
-    roll do not follow ax, ay at once; 0.02 s is the bench's choice, 0 = quasi-static).
+    roll do not follow ax, ay at once; 0.02 s is the bench's choice, 0 = quasi-static);
+    torque_lowpass_hz: cut-off [Hz] of the causal 2nd-order Butterworth low-pass that the
+    sensor chain applied to the measured channels (omega, ax, ay, yaw rate, speed) but not to
+    the torque channels (METHODS §B: 50 Hz with the paper noise; :func:`sensor_lowpass_hz`
+    reads it from a log's metadata); the torques then pass the same filter, so that omega,
+    domega/dt and the brake torque line up (None: the channels are taken as aligned).
     """
 
     rate_hz: float = 200.0
@@ -85,6 +90,7 @@ class SampleOptions:
     max_samples: int = 100
     relaxation: bool = True
     load_lag_s: float = 0.02
+    torque_lowpass_hz: float | None = None
 
 
 @dataclass(frozen=True)
@@ -165,9 +171,11 @@ def compute_samples(
     step = max(1, int(round(1.0 / (opt.rate_hz * dt))))
     rad = np.full(4, vp.rw) if radius is None else np.asarray(radius, dtype=float)
     u = np.column_stack([omega, brake, drive, v, ax, ay, yaw_rate]).astype(float)
+    fin = np.isfinite(u)
+    if opt.torque_lowpass_hz is not None:
+        u[:, 4:12] = _sensor_lowpass(u[:, 4:12], fin[:, 4:12], 1.0 / dt, opt.torque_lowpass_hz)
     xf, dxf = svf(u, opt.filter_hz, dt)
     idx = np.arange(step - 1, len(t), step)
-    fin = np.isfinite(u)
     valid = np.ones((len(idx), 4), dtype=bool)
     row_valid = np.ones((len(t), 4), dtype=bool)
     brake_raw = np.asarray(brake, float)
@@ -219,6 +227,35 @@ def compute_samples(
     events = find_events(brake_raw[idx], vv, lam, opt, guard, valid=valid)
     return FrictionSamples(t=t[idx], index=idx, lam=lam, mu=mu, fz=fz, events=events,
                            valid=valid, row_valid=row_valid)
+
+
+SENSOR_LOWPASS_HZ = 50.0
+"""Cut-off [Hz] of the sensors' output filter in the paper noise (METHODS §B)."""
+
+
+def sensor_lowpass_hz(meta: dict | None) -> float | None:
+    """The measured channels' low-pass cut-off [Hz] that the torque channels lack, from a log's
+    metadata: ``meta["sensors"]["lowpass_hz"]`` if recorded, else 50 Hz for a bench log with
+    ``noise == "paper"`` (METHODS §B: every noisy output passes a 50 Hz low-pass; the torques
+    are noise-free and unfiltered), else None."""
+    m = meta or {}
+    sensors = m.get("sensors")
+    if isinstance(sensors, dict) and "lowpass_hz" in sensors:
+        f = sensors["lowpass_hz"]
+        return None if f is None else float(f)
+    return SENSOR_LOWPASS_HZ if m.get("noise") == "paper" else None
+
+
+def _sensor_lowpass(a: np.ndarray, fin: np.ndarray, fs: float, fc: float) -> np.ndarray:
+    """Columns of ``a`` through the sensors' causal 2nd-order Butterworth low-pass at ``fc``
+    (bench/sensors.py ``lowpass``: started at rest on the first value); a missing (non-finite)
+    value is held through the filter and stays missing in the output."""
+    from contactpatch.bench.sensors import lowpass
+
+    held = _hold_last(a)
+    out = np.column_stack([lowpass(held[:, j], fs, fc) for j in range(a.shape[1])])
+    out[~fin] = np.nan
+    return out
 
 
 def _hold_last(a: np.ndarray) -> np.ndarray:

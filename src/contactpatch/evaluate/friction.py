@@ -30,7 +30,7 @@ import pandas as pd
 from numba import njit
 
 from contactpatch.conventions import WHEELS
-from contactpatch.estimators.friction_peak import PeakOptions, identify_log
+from contactpatch.estimators.friction_peak import PeakOptions, identify_log, options_for_log
 from contactpatch.evaluate.tables import MetricTable
 from contactpatch.vehicle.params import VehicleParams, load_vehicle
 
@@ -138,6 +138,7 @@ def friction_table(df: pd.DataFrame, meta: dict, methods=("rls", "rml_ml"), whee
                    label: str | None = None, options: PeakOptions | None = None) -> pd.DataFrame:
     """Rows of Tables 8.4/8.5 for one log: every method x speed source x wheel."""
     vp = vehicle_from_meta(meta)
+    options = options or options_for_log(meta)
     rows = []
     for src, speed in speed_sources(df, meta, vp).items():
         for m in methods:
