@@ -55,8 +55,10 @@ clean, with the paper's noise and with m +10 %, Iz +7 %, Lf +7 % (nine cases; sw
 * With one setting VEF is within 11 % of the best fixed factor in hindsight on axle Fy in every
   case and within 6 % on Fx under noise, but up to 4x on Fx in the clean runs (mu-split: NRMSE
   0.56 % vs 0.14 %), where lag is the only error and the fastest forgetting wins. So VEF does NOT
-  beat every single fixed factor used for all nine: f = 0.3-0.4 (lambda ~ 1000 1/s, close to the
-  memoryless LS) has worst regrets 1.09 (Fx) / 1.12 (Fy) against the VEF default's 4.07 / 1.10.
+  beat every single fixed factor used for all nine: a slightly faster fixed factor beats it on
+  all four aggregate figures (worst and mean regret, Fx and Fy), f = 0.8 with 3.48 / 1.05 worst
+  and 1.46 / 1.02 mean against the VEF default's 4.07 / 1.10 and 1.59 / 1.03; f = 0.3-0.4
+  (lambda ~ 1000 1/s, close to the memoryless LS) has the lowest worst Fx regret, 1.09 (Fy 1.12).
   The best factor per manoeuvre (mean regret over its three cases): step-steer 0.4,
   brake-lane-change 0.1, mu-split 0.2. The defaults were not retuned on this finding.
 
