@@ -71,3 +71,37 @@ def test_paper_noise_bound_on_lambda_star_is_wider_than_the_issue_target():
     sd = {r: ef.lambda_star_bound(run(r, "paper").table, run(r, "paper").meta, "fl")["sd_pct"]
           for r in ROADS}
     assert min(sd.values()) > 4.0, sd
+
+
+def _fl_track(road: str, noise: str):
+    from contactpatch.estimators.friction_peak import identify_log, options_for_log
+
+    sim = run(road, noise)
+    res = identify_log(sim.table, ef.vehicle_from_meta(sim.meta),
+                       sim.table["vx_ref"].to_numpy(float), options_for_log(sim.meta))
+    ev = next(e for e in res.events if e.wheel == 0)
+    return ev.track, float(sim.table["true_slip_peak_fl"].iloc[-1])
+
+
+def test_rls_lambda_star_sd_covers_the_noise_free_error():
+    """The RLS sd of lambda* (delta method at the best th2, plus the spread of lambda* over the
+    bank's 1-sigma likelihood-ratio set of th2, inflated for correlated residuals) covers the
+    actual noise-free error: |error| <= 3 sd on every surface (measured errors 0.1-1.9 %, sd
+    0.3-5.4 %; the sd at fixed th2 alone was 0.1-2 %, e.g. snow 1.9 % error at 0.2 % sd), and
+    stays informative (sd <= 10 % of lambda*)."""
+    rows = {}
+    for r in ROADS:
+        tr, true = _fl_track(r, "none")
+        rows[r] = (tr.lam_star[-1] - true, tr.lam_star_sd[-1], true)
+    assert all(abs(e) <= 3 * sd for e, sd, _ in rows.values()), rows
+    assert all(sd <= 0.1 * t for _, sd, t in rows.values()), rows
+
+
+@pytest.mark.slow
+def test_rls_says_it_does_not_know_lambda_star_on_snow_with_paper_noise():
+    """Snow with paper noise (Cramér-Rao sd 518 % of lambda*): the RLS sd is >= 50 % of
+    lambda* (measured 805 %), not the 14 % it claimed at fixed th2. (On dry asphalt it still
+    claims 4-8 % against a -35 % error: the error there is a bias of the estimate towards the
+    end of the data, which no local variance sees; reported, not asserted.)"""
+    tr, true = _fl_track("snow", "paper")
+    assert tr.lam_star_sd[-1] >= 0.5 * true, (tr.lam_star_sd[-1], true)

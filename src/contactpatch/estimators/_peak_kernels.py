@@ -7,7 +7,9 @@ object on one sample at a time, so both give the same numbers to the last bit.
 State (allocated by :func:`new_state`): ``th`` (G, 3) parameters, ``pm`` (G, 3, 3) covariance
 (RLS form, i.e. (sum phi phi^T)^-1), ``cost`` (G,) exponentially weighted a-posteriori
 squared-error sum, ``buf`` (n_init, 2) the first samples (for the ML fit), ``misc`` [count,
-sigma2 accumulator].
+sigma2 accumulator], ``acc`` (G, 3) per filter of the offset bank: the last a-posteriori
+residual, the sum of products of consecutive a-posteriori residuals and the sum of their
+squares (their lag-1 autocorrelation inflates the sd, see :func:`_bank_offset_output`).
 
 Outputs per sample: lam*, mu*, sd(lam*), sd(mu*), status (1 initialising, 2 valid, 4 no peak:
 the fitted curve is monotone on [0, 1], lam* = 1 and mu* = mu(1) by the convention of METHODS §E).
@@ -34,7 +36,7 @@ RML_PRIOR_SD = np.array([0.3, 10.0, 0.3])
 def new_state(n_grid: int, n_init: int):
     """Fresh state arrays of one event (see the module docstring)."""
     return (np.zeros((n_grid, 3)), np.zeros((n_grid, 3, 3)), np.zeros(n_grid),
-            np.zeros((max(n_init, 1), 2)), np.zeros(3))
+            np.zeros((max(n_init, 1), 2)), np.zeros(3), np.zeros((n_grid, 3)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -97,7 +99,7 @@ def _rls_update(th, pm, cost, phi, y, forget, npar):
 
 
 @njit(cache=True, error_model="numpy")
-def _bank_offset_update(grid, th, pm, cost, lk, mk, forget, sig_lam, sig_mu):
+def _bank_offset_update(grid, th, pm, cost, acc, lk, mk, forget, sig_lam, sig_mu):
     """One weighted RLS step of every filter of the offset bank, phi = [1, e^(-t2 lam), -lam].
 
     Weight (effective variance, errors in both variables): w = 1/(sig_mu^2 + f'^2 sig_lam^2),
@@ -139,6 +141,10 @@ def _bank_offset_update(grid, th, pm, cost, lk, mk, forget, sig_lam, sig_mu):
         pm[i, 2, 0] = pm[i, 0, 2]
         pm[i, 2, 1] = pm[i, 1, 2]
         cost[i] = forget * cost[i] + e * e * forget * inv
+        ep = e * forget * inv                  # a-posteriori residual
+        acc[i, 1] = forget * acc[i, 1] + ep * acc[i, 0]
+        acc[i, 2] = forget * acc[i, 2] + ep * ep
+        acc[i, 0] = ep
 
 
 @njit(cache=True, error_model="numpy")
@@ -187,8 +193,16 @@ def _offset_peak(a, b, t2, t3):
 
 
 @njit(cache=True, error_model="numpy")
-def _bank_offset_output(grid, th, pm, cost, k):
-    """Best filter of the offset bank (parameters a, b, t3), refined as in _bank_output."""
+def _bank_offset_output(grid, th, pm, cost, acc, k):
+    """Best filter of the offset bank (parameters a, b, t3), refined as in _bank_output.
+
+    sd of lam*, mu*: the delta method on all four parameters (a, b, t2, t3) in profile form,
+    var = var(.|t2) + (d ./d t2 along the profile)^2 var(t2), with var(t2) = 2 s2 / C'' from the
+    curvature C'' of the bank's costs over log(t2) (the same parabola as the refinement) and
+    s2 = cost/(k - 4); times (1 + r)/(1 - r), r the lag-1 autocorrelation of the best filter's
+    a-posteriori residuals clipped to [0, 0.95] (correlated sample noise: fewer independent
+    samples). When t2 is not located (best filter at a grid end, or a concave cost) the sd is
+    1, as for "no peak"."""
     g = grid.shape[0]
     best = 0
     for i in range(1, g):
@@ -211,7 +225,12 @@ def _bank_offset_output(grid, th, pm, cost, k):
     b, t2, t3 = th[best, 1], grid[best], th[best, 2]
     if lam_b >= LAM_MAX or b >= 0.0 or t3 <= 0.0:
         return lam, mu, 1.0, 1.0
-    sig2 = cost[best] / max(k - 3.0, 1.0)
+    if best == 0 or best == g - 1:
+        return lam, mu, 1.0, 1.0
+    den = cost[best - 1] - 2.0 * cost[best] + cost[best + 1]
+    if not den > 0.0:
+        return lam, mu, 1.0, 1.0
+    sig2 = cost[best] / max(k - 4.0, 1.0)
     g_l = np.array([0.0, 1.0 / (t2 * b), -1.0 / (t2 * t3)])
     g_m = np.array([1.0, -t3 / (t2 * b), -lam_b])
     vl = 0.0
@@ -220,7 +239,20 @@ def _bank_offset_output(grid, th, pm, cost, k):
         for j in range(3):
             vl += g_l[i] * pm[best, i, j] * sig2 * g_l[j]
             vm += g_m[i] * pm[best, i, j] * sig2 * g_m[j]
-    return lam, mu, math.sqrt(max(vl, 0.0)), math.sqrt(max(vm, 0.0))
+    r = acc[best, 1] / acc[best, 2] if acc[best, 2] > 0.0 else 0.0
+    r = min(max(r, 0.0), 0.95)
+    infl = (1.0 + r) / (1.0 - r)
+    # profile term: the spread of lam*, mu* over the filters whose cost is within one
+    # (inflated) residual variance of the best, i.e. the 1-sigma likelihood-ratio set of t2
+    lo_l, hi_l, lo_m, hi_m = lam_b, lam_b, mu_b, mu_b
+    for i in range(g):
+        if cost[i] - cost[best] <= infl * sig2:
+            li, mi = _offset_peak(th[i, 0], th[i, 1], grid[i], th[i, 2])
+            lo_l, hi_l = min(lo_l, li), max(hi_l, li)
+            lo_m, hi_m = min(lo_m, mi), max(hi_m, mi)
+    vl = vl * infl + (0.5 * (hi_l - lo_l)) ** 2
+    vm = vm * infl + (0.5 * (hi_m - lo_m)) ** 2
+    return lam, mu, min(math.sqrt(max(vl, 0.0)), 1.0), min(math.sqrt(max(vm, 0.0)), 1.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -330,7 +362,7 @@ def _lm_fit(lam, mu, grid, iters):
 
 
 @njit(cache=True, error_model="numpy")
-def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, lam, mu,
+def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, acc, lam, mu,
             out):
     """Advance one event's state over samples lam, mu (m,); write out (m, 5).
 
@@ -347,6 +379,7 @@ def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, la
                 th[i, :] = 0.0
                 pm[i, :, :] = 0.0
                 cost[i] = 0.0
+                acc[i, :] = 0.0
                 for j in range(3):
                     pm[i, j, j] = p0
             if method == BANK:
@@ -375,8 +408,8 @@ def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, la
                 _rls_update(th[i], pm[i], cost[i:i + 1], phi, mk, forget, 2)
             lo, mo, sl, sm = _bank_output(grid, th, pm, cost, k)
         elif method == BANK_OFFSET:
-            _bank_offset_update(grid, th, pm, cost, lk, mk, forget, noise[0], noise[1])
-            lo, mo, sl, sm = _bank_offset_output(grid, th, pm, cost, k)
+            _bank_offset_update(grid, th, pm, cost, acc, lk, mk, forget, noise[0], noise[1])
+            lo, mo, sl, sm = _bank_offset_output(grid, th, pm, cost, acc, k)
         elif method == RATIONAL:
             phi[0] = mk
             phi[1] = mk * lk

@@ -33,7 +33,11 @@ Methods (``method=``):
   ML fit, the RLS form that continues the batch fit (the sd scales it by the residual variance).
 
 Per sample the estimator returns lam*, mu*, their standard deviations (delta method on the
-parameter covariance scaled by the residual variance) and a status: 1 = initialising (the first
+parameter covariance scaled by the residual variance; for ``"rls"`` plus the spread of lam*,
+mu* over the bank filters whose cost lies within one residual variance of the best -- the
+1-sigma likelihood-ratio set of th2, which the fixed-th2 covariance ignores -- with the
+variance inflated by (1 + r)/(1 - r) for a lag-1 residual autocorrelation r; capped at 1) and a
+status: 1 = initialising (the first
 ``n_init`` samples, not scored; RML+ML has no estimate yet and gives the fill 0), 2 = valid,
 4 = no peak (the fitted curve rises monotonically on [0, 1]: lambda* = 1 and mu* = mu(1) by the
 convention of METHODS §E, sd = 1; the data do not locate the peak).
