@@ -76,24 +76,28 @@ def test_rls_noise_free_burckhardt_within_three_percent_and_mu_within_one():
 
 @pytest.mark.slow
 def test_rls_mu_star_within_five_percent_with_paper_noise():
-    """Issue target met: mu* within 5 % with paper noise (measured: -2.3 .. +0.1 %)."""
+    """Issue target met: mu* within 5 % with paper noise (measured, seed 0: -4.7 .. -1.1 %;
+    with the torques aligned to the sensors' filter, -1.2 % lower than unaligned: lambda*_hat
+    sits at the end of the data, 0.6-0.7 lambda*, where mu is 1-4 % below mu*; seed 1 gives
+    -7.9 % on cobblestone, so this holds for seed 0, not for every noise draw)."""
     d = rls(table("paper"))
     assert len(d) == 8
     assert d["mu %"].abs().max() <= 5.0, d[["run", "v", "mu %"]]
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured with paper noise (FL, Burckhardt tyre): "
-                   "lambda % = %lambda_ACT = -36/-37 dry, -37/-37 wet, -23/-25 cobblestone, "
-                   "-36/-34 snow (measured/estimated v). Cause: the samples end at 0.60-0.69 "
-                   "lambda* (the bench ABS fires on wheel deceleration), so lambda* is an "
-                   "extrapolation of curvature, and the slip noise after the sensors' 50 Hz "
-                   "filter is slow (sd 0.0018, lag-8 autocorrelation 0.43 at 200 Hz): slip noise "
-                   "alone gives -37 %, mu noise alone +49 % (dry). Not cured by the sample "
-                   "filter at 10/15/40 Hz (-39/-39/-35 %), effective-variance weights (-35 .. "
-                   "+1567 %) or forgetting 0.98 (-34 %). Seeds 1-3, all wheels, dry: "
-                   "-50 .. +27 % or no peak, i.e. lambda* is not identifiable from these "
-                   "samples (a random, seed-dependent error, not a bias to calibrate away)")
+@pytest.mark.xfail(strict=True, reason="measured with paper noise (FL, Burckhardt tyre, seed 0, "
+                   "torques aligned with the sensors' 50 Hz filter): lambda % = %lambda_ACT = "
+                   "-37/-37 dry, -37/-37 wet, -23/-24 cobblestone, -36/-34 snow (measured/"
+                   "estimated v); seeds 1-2: -21 .. -52 % or no peak. Bound, not a tuning "
+                   "problem: the output-error Cramer-Rao sd of lambda* from the event's wheel "
+                   "speed (test_friction_bound.py; optimistic: torque, speed, load, relaxation "
+                   "known, 3 unknowns) is 49 % dry, 94 % wet, 38 % cobblestone, 518 % snow of "
+                   "lambda*; the best of 27 braking-event designs (ramp 0.3-1 s, demand 1.2-2.5 "
+                   "mu* g, slip-only ABS at 1.5-2.5 lambda*) gives 8.9/6.7/4.1/29 %. With wheel-"
+                   "speed noise sd = 5/3 % of its peak a <= 100-sample event does not hold the "
+                   "information for 4 %; that needs about 0.2 % (dry) .. 0.02 % (snow) noise. "
+                   "The RLS estimate lands near the end of the data (0.6-0.7 lambda*)")
 def test_issue_target_rls_paper_noise_four_percent():
     d = rls(table("paper"))
     assert d[["lambda %", "%lambda_ACT"]].abs().to_numpy().max() <= 4.0
