@@ -165,3 +165,38 @@ def test_bad_shapes_and_p0_raise():
         rls_batch(np.zeros((3, 2)), np.zeros((3, 2, 5)), RLSState.initial(np.zeros(2), [1, 1]))
     with pytest.raises(ValueError):
         RLSConfig(mode="magic")
+
+
+@pytest.mark.parametrize("mode", ["vef", "fixed", "vef-freeze"])
+def test_literal_size_7x6_kernel_equals_generic_kernel_bitwise(mode):
+    """rls_batch and RLSFilter run the literal-size kernel on the 7 x 6 problem; the generic
+    kernel (_rls_run, any p and n) is the reference: every output and the final state equal
+    bitwise, across skipped samples. No excitation on samples 200-350 lets P grow to the bound
+    (lambda varies from ~2900 1/s to 0); the large lam0 makes the discrete step overshoot k0,
+    so that vef-freeze really freezes P (from there on: frozen P cannot shrink)."""
+    from contactpatch.estimators.rls import _rls_run
+
+    ys, ws, _ = random_problem(600)
+    ws[200:350] = 0.0
+    ys[40, 1] = np.nan
+    ws[300, 6, 5] = np.inf
+    p0 = np.diag([5e3] * 4 + [5e4] * 2)
+    cfg = RLSConfig(mode=mode, lam0=3000.0, k0=1e5, lam_fixed=30.0)
+    st = RLSState.initial(np.zeros(6), p0)
+    res = rls_batch(ys, ws, st, cfg)
+    a, p = st.a.copy(), st.p.copy()
+    n = len(ys)
+    ref = [np.empty((n, 6)), np.empty((n, 6)), np.empty(n), np.empty(n), np.empty(n, bool)]
+    _rls_run(a, p, ys, ws, cfg.params(), *ref)
+    for name, got, want in zip(("a", "p_diag", "lam", "e2", "valid"),
+                               (res.a, res.p_diag, res.lam, res.e2, res.valid), ref, strict=True):
+        assert np.array_equal(got, want), f"{name}: max |diff| {np.max(np.abs(got - want))}"
+    flt = RLSFilter(np.zeros(6), p0, cfg)
+    for k in range(n):
+        flt.step(ys[k], ws[k])
+    assert np.array_equal(flt.state.a, a) and np.array_equal(flt.state.p, p)
+    stalled = res.valid & (res.lam == 0.0)
+    if mode != "fixed":
+        assert 0 < stalled.sum() < res.valid.sum(), f"lambda = 0 on {stalled.sum()} samples"
+    if mode == "vef-freeze":
+        assert stalled[-100:].all(), "P not frozen at the end"
