@@ -377,6 +377,10 @@ class RLSFilter:
         self._prm = config.params()
         n = self.state.a.shape[0]
         self._g = np.empty(n + N76 * N76 if n == N76 else n)
+        # the 7 x 6 kernel works on P flat: a view of this state's P (used while it is the one)
+        p = self.state.p
+        self._p76 = p if n == N76 and p.flags.c_contiguous else None
+        self._pf = p.reshape(n * n) if self._p76 is not None else None
         self._out = np.zeros(3)
 
     def step(self, y, w) -> tuple[np.ndarray, bool]:
@@ -384,9 +388,8 @@ class RLSFilter:
         st = self.state
         y = np.asarray(y, dtype=np.float64)
         w = np.asarray(w, dtype=np.float64)
-        if w.shape == (P76, N76) and st.p.flags.c_contiguous and self._g.shape[0] > N76:
-            # the 7 x 6 kernel works on P flat (a view: contiguous)
-            _rls_one76(st.a, st.p.reshape(N76 * N76), y, w, self._prm, self._g, self._out)
+        if st.p is self._p76 and w.shape == (P76, N76):
+            _rls_one76(st.a, self._pf, y, w, self._prm, self._g, self._out)
         else:
             _rls_one(st.a, st.p, y, w, self._prm, self._g, self._out)
         return st.a.copy(), self._out[0] == 1.0
