@@ -200,3 +200,17 @@ def test_literal_size_7x6_kernel_equals_generic_kernel_bitwise(mode):
         assert 0 < stalled.sum() < res.valid.sum(), f"lambda = 0 on {stalled.sum()} samples"
     if mode == "vef-freeze":
         assert stalled[-100:].all(), "P not frozen at the end"
+
+
+def test_streaming_after_replacing_the_state_updates_the_new_state():
+    """RLSFilter keeps a flat view of P for the 7 x 6 kernel; a state assigned afterwards must
+    be the one updated (generic kernel), with the numbers of rls_batch from that state."""
+    ys, ws, _ = random_problem(50)
+    flt = RLSFilter(np.zeros(6), np.eye(6) * 1e3)
+    flt.step(ys[0], ws[0])
+    new = RLSState.initial(np.ones(6), np.eye(6) * 50.0)
+    flt.state = new.copy()
+    for k in range(1, 50):
+        flt.step(ys[k], ws[k])
+    res = rls_batch(ys[1:], ws[1:], new)
+    assert np.array_equal(flt.state.a, res.a[-1]), (flt.state.a, res.a[-1])

@@ -763,8 +763,11 @@ class ForceEstimator:
     """Streaming tyre-force estimator: ``step(sample)`` per sample, or ``run(raw)`` on a block.
 
     vehicle: the parameters the estimator believes; dt: sample time [s]; config: settings.
-    ``sample``: a mapping with the contract channel names (SI), one value each. Both faces run
-    the same kernels with the state carried, so block-wise and sample-wise numbers agree bitwise.
+    ``sample``: a mapping with the contract channel names (SI), one value each; ``step`` returns
+    a :class:`ForceSample` (the fields of a one-row :class:`ForceEstimate`), ``run`` a
+    ForceEstimate. Both faces run the same kernels with the state carried, so block-wise and
+    sample-wise numbers agree bitwise. ``a``, ``p``, ``sig2``, ``svf_state``, ``hold`` are views
+    of one packed state vector (modify in place, do not rebind).
     """
 
     def __init__(self, vehicle: VehicleParams, dt: float = 1e-3,
