@@ -10,6 +10,10 @@ Run: ``python benchmarks/bench_friction.py [--study]``. Prints ratios measured i
    wheel) on a bench straight-braking log: real-time factor = log duration / compute time.
 3. ``--study``: lambda% / %lambda_ACT / mu% of every method on the bench's straight braking,
    Burckhardt and Magic-Formula tyres, without and with paper noise.
+4. ``--bound``: the output-error Cramer-Rao sd of lambda* (evaluate.friction.lambda_star_bound)
+   with paper noise on the four scored surfaces, for the default straight braking and for 27
+   braking-event designs (pedal ramp, demand, slip-only ABS threshold), and the wheel-speed
+   noise level at which 2 sd would be 4 %.
 """
 
 from __future__ import annotations
@@ -78,12 +82,13 @@ def pipeline_real_time() -> None:
     print("2. whole pipeline on a bench straight-braking log, 4 wheels "
           "(speed KF + friction samples + RLS + est_ columns)")
     for rate in (1000.0, 200.0):
-        df = simulate("straight-braking", road="asphalt_dry", noise="paper", rate_hz=rate).table
+        sim = simulate("straight-braking", road="asphalt_dry", noise="paper", rate_hz=rate)
+        df, opt = sim.table, fp.options_for_log(sim.meta)
         duration = float(df["t"].iloc[-1] - df["t"].iloc[0])
 
-        def pipeline(df=df):
+        def pipeline(df=df, opt=opt):
             v = estimate_speed(df, vp).vx
-            res = fp.identify_log(df, vp, v)
+            res = fp.identify_log(df, vp, v, opt)
             fp.to_columns(res, len(df))
 
         pipeline()
@@ -113,8 +118,38 @@ def study() -> None:
         print("   median |lambda %| by method:", agg.round(2).to_dict())
 
 
+def bound() -> None:
+    import itertools
+
+    from contactpatch.bench.simulate import simulate
+    from contactpatch.evaluate.friction import lambda_star_bound
+
+    roads = ("asphalt_dry", "asphalt_wet", "cobblestone_dry", "snow")
+    print("4. Cramer-Rao sd of lambda* [% of lambda*], FL, paper wheel-speed noise "
+          "(5/3 % of peak, white at 1 kHz); torque, speed, load, relaxation known")
+    print("   ramp_s overshoot abs_hi  " + "  ".join(f"{r:>15s}" for r in roads))
+    best = {r: np.inf for r in roads}
+    designs = [(0.55, 1.6, None)] + list(itertools.product((0.3, 0.55, 1.0), (1.2, 1.6, 2.5),
+                                                             (None, 1.5, 2.5)))
+    for ramp, over, hi in designs:
+        o = {"ramp_s": ramp, "overshoot": over}
+        if hi is not None:   # slip-only ABS (no deceleration trigger) at hi * lambda*
+            o["controls"] = {"abs_dec": 1000.0, "abs_hi": hi}
+        sd = []
+        for r in roads:
+            sim = simulate("straight-braking", road=r, tyre_model="burckhardt", **o)
+            sd.append(lambda_star_bound(sim.table, sim.meta, "fl")["sd_pct"])
+            best[r] = min(best[r], sd[-1])
+        tag = "(default event)" if (ramp, over, hi) == designs[0] else ""
+        print(f"   {ramp:6.2f} {over:9.1f} {str(hi):>6s}  "
+              + "  ".join(f"{x:15.1f}" for x in sd) + f"  {tag}")
+    print("   best design per surface:", {r: round(v, 1) for r, v in best.items()})
+
+
 if __name__ == "__main__":
     events_per_second()
     pipeline_real_time()
     if "--study" in sys.argv:
         study()
+    if "--bound" in sys.argv:
+        bound()

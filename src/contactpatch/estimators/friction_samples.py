@@ -246,14 +246,28 @@ def sensor_lowpass_hz(meta: dict | None) -> float | None:
     return SENSOR_LOWPASS_HZ if m.get("noise") == "paper" else None
 
 
+@lru_cache(maxsize=16)
+def _sensor_sos(fc: float, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """(sos, unit-input initial state) of the causal 2nd-order Butterworth low-pass at fc."""
+    from scipy import signal
+
+    sos = signal.butter(2, fc, fs=fs, output="sos")
+    return sos, signal.sosfilt_zi(sos)
+
+
 def _sensor_lowpass(a: np.ndarray, fin: np.ndarray, fs: float, fc: float) -> np.ndarray:
     """Columns of ``a`` through the sensors' causal 2nd-order Butterworth low-pass at ``fc``
-    (bench/sensors.py ``lowpass``: started at rest on the first value); a missing (non-finite)
-    value is held through the filter and stays missing in the output."""
-    from contactpatch.bench.sensors import lowpass
+    (the design of bench/sensors.py ``lowpass``, started at rest on each column's first value;
+    none at or above fs/2); a missing (non-finite) value is held through the filter and stays
+    missing in the output."""
+    from scipy import signal
 
     held = _hold_last(a)
-    out = np.column_stack([lowpass(held[:, j], fs, fc) for j in range(a.shape[1])])
+    if fc >= 0.5 * fs:
+        out = held.copy()
+    else:
+        sos, zi = _sensor_sos(float(fc), float(fs))
+        out, _ = signal.sosfilt(sos, held, axis=0, zi=zi[:, :, None] * held[0][None, None, :])
     out[~fin] = np.nan
     return out
 
