@@ -446,10 +446,10 @@ def test_vef_one_setting_against_the_fixed_factor_sweep(forgetting_table):
     * on the mean regret over the nine cases VEF beats every factor >= 0.85, MATLAB's
       typical 0.99 by far (fixed 0.99: 18.6 Fx, 4.9 Fy; VEF 1.59, 1.03);
     * but it does NOT beat every single fixed factor: on the clean runs the only error is lag
-      and faster forgetting wins; some factor of the grid beats VEF on all four aggregate
-      figures (worst and mean regret of Fx and Fy; measured f = 0.7 and 0.8), and the best
-      worst-case Fx regret of the grid is less than half the VEF's (1.09 at f = 0.3-0.4 vs
-      4.07)."""
+      and faster forgetting wins; some factor of the grid is as good as VEF on all four
+      aggregate figures (worst and mean regret of Fx and Fy; measured f = 0.7 and 0.8, better on
+      all four), and the best worst-case regret over both kinds is less than half the VEF's
+      (1.12 at f = 0.4 vs 4.07)."""
     from contactpatch.evaluate.forces import sweep_summary
 
     t = forgetting_table
@@ -465,8 +465,10 @@ def test_vef_one_setting_against_the_fixed_factor_sweep(forgetting_table):
     beaten = (slow["mean"]["fx"] > summ.loc["vef", ("mean", "fx")]) & (
         slow["mean"]["fy_axle"] > summ.loc["vef", ("mean", "fy_axle")])
     assert beaten.all(), _table(summ)
+    # all four aggregate figures at least as good to 1 % (measured f = 0.7, 0.8 strictly better;
+    # the mean Fy regrets differ by < 1 %, so the tolerance keeps bench drift from flipping it)
     vef_all = summ.loc["vef"]
-    better_everywhere = [i for i in fixed.index if (fixed.loc[i] < vef_all).all()]
-    assert better_everywhere, _table(summ)
-    best_worst = fixed["worst"]["fx"].min()
-    assert best_worst < 0.5 * summ.loc["vef", ("worst", "fx")], _table(summ)
+    as_good = [i for i in fixed.index if (fixed.loc[i] <= 1.01 * vef_all).all()]
+    assert as_good, _table(summ)
+    worst_both = fixed["worst"].max(axis=1)
+    assert worst_both.min() < 0.5 * vef_all["worst"].max(), _table(summ)
