@@ -196,7 +196,8 @@ def test_nan_dropouts_end_events_and_stay_out_of_the_samples():
 
 def test_torque_alignment_filter_equals_the_bench_sensor_filter_and_keeps_gaps_missing():
     """The torque channels pass exactly the bench's sensor low-pass (bench/sensors.py lowpass,
-    the 50 Hz filter of the paper noise): equal to 1e-12 per column at 1 kHz and 200 Hz; a NaN
+    the 50 Hz filter of the paper noise; numba biquad here, scipy sosfilt there): equal to
+    1e-12 of the signal's scale per column at 1 kHz and 200 Hz (rounding only); a NaN
     input stays NaN and its neighbours see the held value, not a NaN-poisoned filter state."""
     from contactpatch.bench.sensors import lowpass
     from contactpatch.estimators.friction_samples import _sensor_lowpass
@@ -206,7 +207,7 @@ def test_torque_alignment_filter_equals_the_bench_sensor_filter_and_keeps_gaps_m
     for fs in (1000.0, 200.0):
         got = _sensor_lowpass(a, np.isfinite(a), fs, 50.0)
         ref = np.column_stack([lowpass(a[:, j], fs, 50.0) for j in range(8)])
-        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.abs(a).max())
     b = a.copy()
     b[100:110, 2] = np.nan
     got = _sensor_lowpass(b, np.isfinite(b), 1000.0, 50.0)
