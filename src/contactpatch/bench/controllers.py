@@ -210,22 +210,22 @@ def _abs_step(c, i, t_req, lam, lam_star, a_wheel, v, h, phase, cap, t_act, acti
 
 
 @njit(cache=True)
-def _abs_axles(c, u_brake, active, t, t_first):
+def _abs_axles(c, u, o, active, t, t_first):
     """Rear select-low and front yaw-moment build-up delay on the ABS outputs (in place).
 
-    u_brake: brake torques FL FR RL RR [N m]; t_first (1): time of the first front ABS
+    u[o:o + 4]: brake torques FL FR RL RR [N m]; t_first (1): time of the first front ABS
     activation (-1 before).
     """
     if c[C_ABS_ON] < 0.5:
         return
     if active[2] == 1 or active[3] == 1:
-        low = min(u_brake[2], u_brake[3])
-        u_brake[2] = low
-        u_brake[3] = low
+        low = min(u[o + 2], u[o + 3])
+        u[o + 2] = low
+        u[o + 3] = low
     if active[0] == 1 or active[1] == 1:
         if t_first[0] < 0.0:
             t_first[0] = t
         gap = c[C_GMA_RATE] * (t - t_first[0])
-        low = min(u_brake[0], u_brake[1])
-        u_brake[0] = min(u_brake[0], low + gap)
-        u_brake[1] = min(u_brake[1], low + gap)
+        low = min(u[o + 0], u[o + 1])
+        u[o + 0] = min(u[o + 0], low + gap)
+        u[o + 1] = min(u[o + 1], low + gap)

@@ -72,6 +72,34 @@ def _wheel_xy(pv):
 
 
 @njit(cache=True)
+def _interp_cursor(x, xp, fp, cur, ic):
+    """np.interp(x, xp, fp) for increasing xp, with the bracket search started at the cursor
+    ``cur[ic]`` (updated in place): the driver tables are read at increasing times, so the
+    search is one comparison per step instead of a bisection. Same formula as NumPy's (the
+    same value, bit for bit; tested), any x (the cursor walks both ways)."""
+    n = xp.size
+    if n == 1 or x <= xp[0]:
+        return fp[0]
+    if x >= xp[n - 1]:
+        return fp[n - 1]
+    j = min(max(cur[ic], 0), n - 2)
+    while j > 0 and x < xp[j]:
+        j -= 1
+    while j < n - 2 and x >= xp[j + 1]:
+        j += 1
+    cur[ic] = j
+    if x == xp[j]:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    res = slope * (x - xp[j]) + fp[j]
+    if np.isnan(res):
+        res = slope * (x - xp[j + 1]) + fp[j + 1]
+        if np.isnan(res) and fp[j] == fp[j + 1]:
+            res = fp[j]
+    return res
+
+
+@njit(cache=True, inline="always")
 def _rhs_road(t, x, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws, dx, out,
               outputs=True):
     """Plant right-hand side with the wheels' surfaces looked up from the state's pose."""
@@ -99,7 +127,8 @@ def _driving_slip_excess(ctrl, x, pv, surf, ws, wx, wy, delta):
 def _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, have_prev, req, omega_prev, phase,
             cap, t_act, active, t_first):
     """Brake torques u[U_BRAKE:] from the pedal demand [m/s^2], VDC, then ABS per wheel."""
-    if demand <= 0.0 and ctrl[C_VDC_ON] < 0.5 and active.max() == 0:
+    if demand <= 0.0 and ctrl[C_VDC_ON] < 0.5 and (active[0] | active[1] | active[2]
+                                                   | active[3]) == 0:
         # nothing brakes: the same result as the full block (ABS passes t_req = 0 through)
         for i in range(4):
             u[U_BRAKE + i] = 0.0
@@ -127,28 +156,7 @@ def _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, have_prev, req, omeg
         u[U_BRAKE + i] = _abs_step(ctrl, i, req[i], lam, surf[ws[i], S_LAMSTAR], a_wheel,
                                    vwx, h, phase, cap, t_act, active, t_wheel)
         omega_prev[i] = x[OMEGA + i]
-    _abs_axles(ctrl, u[U_BRAKE:U_BRAKE + 4], active, t, t_first)
-
-
-@njit(cache=True)
-def _rk4_rest(t, h, x, u, k1, k2, k3, k4, xs, pv, tp, surf, road_info, patches, split_y,
-              wx, wy, ws, scratch):
-    """Stages 2-4 of the classic RK4 step from k1 = f(t, x); x is advanced in place."""
-    n = x.size
-    for q in range(n):
-        xs[q] = x[q] + 0.5 * h * k1[q]
-    _rhs_road(t + 0.5 * h, xs, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws,
-              k2, scratch, False)
-    for q in range(n):
-        xs[q] = x[q] + 0.5 * h * k2[q]
-    _rhs_road(t + 0.5 * h, xs, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws,
-              k3, scratch, False)
-    for q in range(n):
-        xs[q] = x[q] + h * k3[q]
-    _rhs_road(t + h, xs, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws,
-              k4, scratch, False)
-    for q in range(n):
-        x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
+    _abs_axles(ctrl, u, U_BRAKE, active, t, t_first)
 
 
 @njit(cache=True, nogil=True)
@@ -169,10 +177,8 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
     u_grid = np.empty((n_steps, N_INPUT))
     x = x0.copy()
     xs = np.empty(N_STATE)
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
+    dk = np.empty(N_STATE)
+    acc = np.empty(N_STATE)
     out = np.zeros(N_BUF)
     scratch = np.zeros(N_BUF)
     u = np.zeros(N_INPUT)
@@ -190,6 +196,7 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
     t_drive = 0.0
     req = np.zeros(4)
     t_first = np.array([-1.0])
+    cursors = np.zeros(3, dtype=np.int64)      # steer, speed, brake tables
     for k in range(n_steps):
         t = k * h
         _wheel_surfaces(road_info, patches, split_y, x[X], x[Y], x[PSI], wx, wy, ws)
@@ -197,32 +204,59 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
         if ctrl[C_PATH_ON] > 0.5:
             delta = _pure_pursuit(ctrl, path_x, path_y, x[X], x[Y], x[PSI], x[VX], wheelbase)
         else:
-            delta = np.interp(t, steer_t, steer_v)
+            delta = _interp_cursor(t, steer_t, steer_v, cursors, 0)
         u[U_DELTA] = delta
         # --- traction control, speed controller -> drive torque, open differentials
         df = ctrl[C_DRIVE_FRONT]
         tcs = _tcs_cap(ctrl, tcs, _driving_slip_excess(ctrl, x, pv, surf, ws, wx, wy, delta),
                        t_drive, h)
-        t_drive, integ = _speed_control(ctrl, np.interp(t, speed_t, speed_v), x[VX], integ, h,
-                                        m, g, pv[P_FROLL], rw, pv[P_RHO], pv[P_CDA], tcs)
+        v_target = _interp_cursor(t, speed_t, speed_v, cursors, 1)
+        t_drive, integ = _speed_control(ctrl, v_target, x[VX], integ, h, m, g, pv[P_FROLL], rw,
+                                        pv[P_RHO], pv[P_CDA], tcs)
         u[U_DRIVE + 0] = u[U_DRIVE + 1] = 0.5 * df * t_drive
         u[U_DRIVE + 2] = u[U_DRIVE + 3] = 0.5 * (1.0 - df) * t_drive
         # --- brake pedal (+ VDC), then ABS per wheel
-        _brakes(ctrl, x, u, pv, surf, ws, wx, wy, np.interp(t, brake_t, brake_v), t, h, k > 0,
-                req, omega_prev, phase, cap, t_act, active, t_first)
-        u_grid[k] = u
-        # --- RK4
-        _rhs_road(t, x, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws, k1, out)
-        if k % n_sub == 0:
-            j = k // n_sub
-            rec_x[j] = x
-            rec_u[j] = u
-            rec_o[j] = out[:N_OUT]
-            for i in range(4):
-                rec_abs[j, i] = active[i]
-                rec_ws[j, i] = ws[i]
-        _rk4_rest(t, h, x, u, k1, k2, k3, k4, xs, pv, tp, surf, road_info, patches, split_y,
-                  wx, wy, ws, scratch)
+        demand = _interp_cursor(t, brake_t, brake_v, cursors, 2)
+        _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, k > 0, req, omega_prev, phase,
+                cap, t_act, active, t_first)
+        for q in range(N_INPUT):
+            u_grid[k, q] = u[q]
+        # --- RK4: four stages through one call site (the plant is inlined once); stage 1
+        # evaluates the outputs into ``out``, stages 2-4 use ``scratch``
+        for q in range(N_STATE):
+            acc[q] = 0.0
+        for st in range(4):
+            if st == 0:
+                ts = t
+                for q in range(N_STATE):
+                    xs[q] = x[q]
+            elif st < 3:
+                ts = t + 0.5 * h
+                for q in range(N_STATE):
+                    xs[q] = x[q] + 0.5 * h * dk[q]
+            else:
+                ts = t + h
+                for q in range(N_STATE):
+                    xs[q] = x[q] + h * dk[q]
+            buf = out if st == 0 else scratch
+            _rhs_road(ts, xs, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws, dk, buf,
+                      st == 0)
+            w = 1.0 if (st == 0 or st == 3) else 2.0
+            for q in range(N_STATE):
+                acc[q] += w * dk[q]
+            if st == 0 and k % n_sub == 0:
+                j = k // n_sub
+                for q in range(N_STATE):
+                    rec_x[j, q] = x[q]
+                for q in range(N_INPUT):
+                    rec_u[j, q] = u[q]
+                for q in range(N_OUT):
+                    rec_o[j, q] = out[q]
+                for i in range(4):
+                    rec_abs[j, i] = active[i]
+                    rec_ws[j, i] = ws[i]
+        for q in range(N_STATE):
+            x[q] += h / 6.0 * acc[q]
     return rec_x, rec_u, rec_o, rec_abs, rec_ws, u_grid
 
 

@@ -249,7 +249,7 @@ def surface_table(road: Road, tyre_model: str, mf_scale=None, mf_peak=None) -> n
     return np.array(rows, dtype=float)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wheel_surfaces(info, patches, split_y, xg, yg, psi, wx, wy, out):
     """Surface index of each wheel (out, 4) at ground pose (xg, yg, psi) [m, m, rad].
 

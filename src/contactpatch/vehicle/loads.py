@@ -24,15 +24,21 @@ FZ_MIN = 50.0
 @njit(cache=True)
 def _wheel_loads(ax, ay, m, lf, lr, tf, tr, h, chi_f, g, out):
     """Fill out[0:4] with Fz [N] (FL FR RL RR) for body accelerations ax, ay [m/s^2]."""
+    _wheel_loads_at(ax, ay, m, lf, lr, tf, tr, h, chi_f, g, out, 0)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"}, inline="always")
+def _wheel_loads_at(ax, ay, m, lf, lr, tf, tr, h, chi_f, g, out, o):
+    """Fill out[o:o + 4] with Fz [N] (FL FR RL RR) for body accelerations ax, ay [m/s^2]."""
     big_l = lf + lr
     long_f = m * g * lr / (2.0 * big_l) - m * ax * h / (2.0 * big_l)
     long_r = m * g * lf / (2.0 * big_l) + m * ax * h / (2.0 * big_l)
     lat_f = chi_f * m * ay * h / tf
     lat_r = (1.0 - chi_f) * m * ay * h / tr
-    out[0] = max(long_f - lat_f, FZ_MIN)
-    out[1] = max(long_f + lat_f, FZ_MIN)
-    out[2] = max(long_r - lat_r, FZ_MIN)
-    out[3] = max(long_r + lat_r, FZ_MIN)
+    out[o + 0] = max(long_f - lat_f, FZ_MIN)
+    out[o + 1] = max(long_f + lat_f, FZ_MIN)
+    out[o + 2] = max(long_r - lat_r, FZ_MIN)
+    out[o + 3] = max(long_r + lat_r, FZ_MIN)
 
 
 def wheel_loads(vehicle, ax, ay) -> np.ndarray:

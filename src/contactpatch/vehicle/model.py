@@ -79,7 +79,7 @@ from contactpatch.conventions import V_MIN_SLIP, G
 from contactpatch.tyre import _mf_params as _mf_ix
 from contactpatch.tyre import _mf_wheels4 as _mf4
 from contactpatch.tyre.magic_formula import mf_fx_fy, relaxation_lengths
-from contactpatch.vehicle.loads import _wheel_loads
+from contactpatch.vehicle.loads import _wheel_loads_at
 
 # ---- state indices -----------------------------------------------------------------------
 VX, VY, R = 0, 1, 2
@@ -105,7 +105,9 @@ P_V_MF = 19        # speed floor [m/s] handed to the Magic Formula (2 VXLOW of t
 P_TAU_BRAKE = 20   # time constant [s] of the hydraulic brake actuator (0: torque = command)
 P_BRAKE_UP = 21    # largest rate [N m/s] of brake-torque build-up
 P_BRAKE_DOWN = 22  # largest rate [N m/s] of brake-torque reduction (dump)
-N_PARAM = 23
+P_TAN_LO, P_TAN_HI = 23, 24   # tan of the .tir's slip-angle limits [-] (_mf_wheels4.tan_limits)
+P_MF_BENCH = 25    # 1: the tyre has _mf_wheels4.bench_case (the specialised 4-wheel MF pass)
+N_PARAM = 26
 
 TYRE_MF, TYRE_BURCKHARDT = 0, 1
 TYRE_MODELS = {"mf": TYRE_MF, "burckhardt": TYRE_BURCKHARDT}
@@ -214,18 +216,30 @@ def _friction_torque(t_other, omega, capacity, jw):
 
 N_OUT = 22
 """Length of the output vector of the right-hand side (ax, ay, Fx, Fy, Fz, kappa, alpha x4)."""
-_W_KAP, _W_ALPHA, _W_V, _W_MU, _W_FX, _W_FY = (N_OUT + 4 * k for k in range(6))
-_W_MF = N_OUT + 24
+_W_XI, _W_YI, _W_C, _W_S, _W_SK, _W_SA, _W_FLAG, _W_DOM, _W_DTB = (N_OUT + 4 * k
+                                                                   for k in range(9))
+_W_DELTA = N_OUT + 4 * 9
+"""Cache of the steer: delta, cos delta, sin delta, valid (1.0); u is held over an RK4 step."""
+_W_MF = _W_DELTA + 4
 N_BUF = _W_MF + _mf4.N_WORK
 """Length of the buffer ``out`` that the right-hand side needs: the N_OUT outputs, then its
-scratch space (slips, speeds, forces of the four tyres and the 4-wheel MF work buffer), so that
-an evaluation allocates nothing."""
+scratch space (per-wheel geometry, relaxation lengths, rates, the steer cache and the 4-wheel
+MF work buffer, which also carries the tyres' inputs and forces), so that an evaluation
+allocates nothing and makes no array views. A fresh buffer must be zeros (or at least have a
+zero steer-cache flag)."""
+_M_FZ, _M_KAP, _M_TANA, _M_V, _M_MU, _M_FX, _M_FY = (
+    _W_MF + 4 * f for f in (_mf4.F_FZ, _mf4.F_KAPPA, _mf4.F_TAN_ALPHA, _mf4.F_VX, _mf4.F_MU,
+                            _mf4.F_FX, _mf4.F_FY))
+
+_FAST = dict(cache=True, error_model="numpy", fastmath={"contract"})
+"""Flags of the right-hand side's kernels: numpy division semantics (no zero-division branch,
+so that the per-wheel loops vectorise) and fused multiply-adds; no reassociation."""
 
 
 @njit(cache=True)
 def _relaxation4(tp, fz, i):
     """relaxation_lengths(tp, fz[i]) with sin(2 atan x) = 2x/(1 + x^2) for the MF 5.2 form."""
-    if tp[_mf_ix.SW_FAMILY] == 0.0 and tp[_mf_ix.PTX1] != 0.0 and tp[_mf_ix.PTY1] != 0.0:
+    if _relaxation_closed_form(tp):
         f = max(fz[i], 0.0)
         fz0 = tp[_mf_ix.FNOMIN]
         fz0p = tp[_mf_ix.LFZO] * fz0
@@ -240,35 +254,86 @@ def _relaxation4(tp, fz, i):
     return relaxation_lengths(tp, fz[i])
 
 
-@njit(cache=True)
+@njit(**_FAST, inline="always")
+def _relaxation_closed_form(tp):
+    """True if the relaxation lengths have the MF 5.2 closed form of ``_relaxation4``."""
+    return tp[_mf_ix.SW_FAMILY] == 0.0 and tp[_mf_ix.PTX1] != 0.0 and tp[_mf_ix.PTY1] != 0.0
+
+
+@njit(**_FAST, inline="always")
+def _relaxation_wheels4(tp, out):
+    """``_relaxation4`` of the four wheels (loads out[10:14]) into out[_W_SK:], out[_W_SA:] in
+    one loop that vectorises: exp(-PTX3 dfz) from the bounded-error polynomial of
+    ``_mf_wheels4`` (2e-15 relative); a wheel whose |PTX3 dfz| exceeds its range is redone with
+    ``_relaxation4`` (math.exp)."""
+    fz0 = tp[_mf_ix.FNOMIN]
+    fz0p = tp[_mf_ix.LFZO] * fz0
+    r0 = tp[_mf_ix.UNLOADED_RADIUS]
+    ptx1, ptx2, ptx3 = tp[_mf_ix.PTX1], tp[_mf_ix.PTX2], tp[_mf_ix.PTX3]
+    lsgkp, lsgal, lfzo = tp[_mf_ix.LSGKP], tp[_mf_ix.LSGAL], tp[_mf_ix.LFZO]
+    pty1, pty2 = tp[_mf_ix.PTY1], tp[_mf_ix.PTY2]
+    n_far = 0.0
+    for i in range(4):
+        f = max(out[10 + i], 0.0)
+        dfz = (f - fz0p) / fz0p
+        arg = -ptx3 * dfz
+        far = not (abs(arg) <= _mf4.EXP_SMALL_MAX)
+        e = _mf4._exp_poly(0.0 if far else arg)
+        out[_W_SK + i] = (ptx1 + ptx2 * dfz) * e * lsgkp * r0 * f / fz0
+        q = f / (pty2 * fz0p)
+        out[_W_SA + i] = pty1 * (2.0 * q / (1.0 + q * q)) * r0 * lfzo * lsgal
+        out[_W_FLAG + i] = 1.0 if far else 0.0
+        n_far += out[_W_FLAG + i]
+    if n_far != 0.0:
+        for i in range(4):
+            if out[_W_FLAG + i] != 0.0:
+                out[_W_SK + i], out[_W_SA + i] = _relaxation4(tp, out[10:14], i)
+
+
+@njit(**_FAST)
 def _rhs_full(t, x, u, pv, tp, surf, wheel_surf, dx, out, outputs=True):
     """Right-hand side dx/dt and outputs of the 7-DOF plant (see the module docstring).
 
     wheel_surf: surface index of each wheel (int array, 4) at this instant, from the road map.
-    out (float array, N_BUF): ax, ay, then Fx, Fy, Fz, kappa (kinematic), alpha (kinematic)
-    x4 in out[:N_OUT]; the rest is scratch. outputs=False skips the kinematic slips of the
-    outputs (the intermediate RK4 stages need only dx).
+    out (float array, N_BUF, zeros when fresh): ax, ay, then Fx, Fy, Fz, kappa (kinematic),
+    alpha (kinematic) x4 in out[:N_OUT]; the rest is scratch (and a cache of cos/sin of the
+    steer, which the RK4 stages of one step share). outputs=False skips the kinematic slips of
+    the outputs (the intermediate RK4 stages need only dx).
     """
     vx, vy, r = x[VX], x[VY], x[R]
     delta = u[U_DELTA]
-    cd, sd = math.cos(delta), math.sin(delta)
-    fz = out[10:14]          # the loads live in the output buffer: no allocation per call
-    _wheel_loads(x[AXL], x[AYL], pv[P_M], pv[P_LF], pv[P_LR], pv[P_TF], pv[P_TR], pv[P_H],
-                 pv[P_CHI], pv[P_G], fz)
+    if out[_W_DELTA + 3] == 1.0 and out[_W_DELTA] == delta:
+        cd, sd = out[_W_DELTA + 1], out[_W_DELTA + 2]
+    else:
+        cd, sd = math.cos(delta), math.sin(delta)
+        out[_W_DELTA], out[_W_DELTA + 1], out[_W_DELTA + 2] = delta, cd, sd
+        out[_W_DELTA + 3] = 1.0
+    _wheel_loads_at(x[AXL], x[AYL], pv[P_M], pv[P_LF], pv[P_LR], pv[P_TF], pv[P_TR], pv[P_H],
+                    pv[P_CHI], pv[P_G], out, 10)
     rw, jw = pv[P_RW], pv[P_JW]
     relax = pv[P_RELAX] > 0.5
-    kap4 = out[_W_KAP:_W_KAP + 4]
-    alpha4 = out[_W_ALPHA:_W_ALPHA + 4]
-    v4 = out[_W_V:_W_V + 4]
-    mu4 = out[_W_MU:_W_MU + 4]
-    fx4 = out[_W_FX:_W_FX + 4]
-    fy4 = out[_W_FY:_W_FY + 4]
-    # kinematics and relaxation of the four wheels
+    out[_W_XI + 0] = out[_W_XI + 1] = pv[P_LF]
+    out[_W_XI + 2] = out[_W_XI + 3] = -pv[P_LR]
+    out[_W_YI + 0] = 0.5 * pv[P_TF]
+    out[_W_YI + 1] = -0.5 * pv[P_TF]
+    out[_W_YI + 2] = 0.5 * pv[P_TR]
+    out[_W_YI + 3] = -0.5 * pv[P_TR]
+    out[_W_C + 0] = out[_W_C + 1] = cd
+    out[_W_S + 0] = out[_W_S + 1] = sd
+    out[_W_C + 2] = out[_W_C + 3] = 1.0
+    out[_W_S + 2] = out[_W_S + 3] = 0.0
+    if relax:
+        if _relaxation_closed_form(tp):
+            _relaxation_wheels4(tp, out)
+        else:
+            for i in range(4):
+                out[_W_SK + i], out[_W_SA + i] = relaxation_lengths(tp, out[10 + i])
+    # kinematics and relaxation of the four wheels (one loop, no branch on the wheel); the
+    # tyre inputs go straight into the MF work buffer's input fields
     for i in range(4):
-        xi, yi = _wheel_geometry(pv, i)
-        c, s = (cd, sd) if i < 2 else (1.0, 0.0)
-        vbx = vx - r * yi
-        vby = vy + r * xi
+        c, s = out[_W_C + i], out[_W_S + i]
+        vbx = vx - r * out[_W_YI + i]
+        vby = vy + r * out[_W_XI + i]
         vwx = c * vbx + s * vby
         vwy = -s * vbx + c * vby
         vg = max(abs(vwx), V_MIN_SLIP)
@@ -278,10 +343,10 @@ def _rhs_full(t, x, u, pv, tp, surf, wheel_surf, dx, out, outputs=True):
         if relax:
             kap = x[KAPPA + i]
             tana = x[TANA + i]
-            sig_k, sig_a = _relaxation4(tp, fz, i)
             shrink = min(abs(vwx) / V_SIGMA_LOW, 1.0)
-            dx[KAPPA + i] = (omega * rw - vwx - vg * kap) / max(sig_k * shrink, SIGMA_MIN)
-            dx[TANA + i] = (vwy - vg * tana) / max(sig_a * shrink, SIGMA_MIN)
+            dx[KAPPA + i] = (omega * rw - vwx - vg * kap) / max(out[_W_SK + i] * shrink,
+                                                                SIGMA_MIN)
+            dx[TANA + i] = (vwy - vg * tana) / max(out[_W_SA + i] * shrink, SIGMA_MIN)
             wb = max(0.0, 1.0 - abs(vwx) / V_BLEND)
             kap = kap + wb * (slip_kin - kap)
         else:
@@ -289,47 +354,63 @@ def _rhs_full(t, x, u, pv, tp, surf, wheel_surf, dx, out, outputs=True):
             tana = tana_kin
             dx[KAPPA + i] = 0.0
             dx[TANA + i] = 0.0
-        kap4[i] = kap
-        alpha4[i] = tana                  # tan(alpha) until the tyre call below
-        v4[i] = vwx
+        out[_M_FZ + i] = out[10 + i]
+        out[_M_KAP + i] = kap
+        out[_M_TANA + i] = tana
+        out[_M_V + i] = vwx
         if outputs:
             out[14 + i] = slip_kin
-            out[18 + i] = math.atan2(vwy, abs(vwx))
+    if outputs:
+        for i in range(4):
+            c, s = out[_W_C + i], out[_W_S + i]
+            vbx = vx - r * out[_W_YI + i]
+            vby = vy + r * out[_W_XI + i]
+            out[18 + i] = math.atan2(-s * vbx + c * vby, abs(c * vbx + s * vby))
     # the four tyres
     if int(pv[P_TYRE_MODEL]) == TYRE_BURCKHARDT:
         for i in range(4):
-            fx4[i], fy4[i] = _tyre_forces(pv, tp, surf, wheel_surf[i], fz[i], kap4[i],
-                                          alpha4[i], v4[i])
+            out[_M_FX + i], out[_M_FY + i] = _tyre_forces(
+                pv, tp, surf, wheel_surf[i], out[10 + i], out[_M_KAP + i], out[_M_TANA + i],
+                out[_M_V + i])
     else:
         # see _tyre_forces: at least 2 VXLOW, positive (kappa is already signed for reversing)
         for i in range(4):
-            v4[i] = max(abs(v4[i]), pv[P_V_MF])
-            mu4[i] = surf[wheel_surf[i], S_MU]
-        _mf4.fx_fy_wheels4_tan(tp, fz, kap4, alpha4, v4, mu4, out[_W_MF:_W_MF + _mf4.N_WORK],
-                               fx4, fy4)
-    # forces on the body, wheel spin
+            out[_M_V + i] = max(abs(out[_M_V + i]), pv[P_V_MF])
+            out[_M_MU + i] = surf[wheel_surf[i], S_MU]
+        if pv[P_MF_BENCH] != 0.0:
+            _mf4.bench4_in_buffer(tp, pv[P_TAN_LO], pv[P_TAN_HI], out, _W_MF)
+        else:
+            _mf4.fx_fy_wheels4_tan(tp, out[_M_FZ:_M_FZ + 4], out[_M_KAP:_M_KAP + 4],
+                                   out[_M_TANA:_M_TANA + 4], out[_M_V:_M_V + 4],
+                                   out[_M_MU:_M_MU + 4], out[_W_MF:_W_MF + _mf4.N_WORK],
+                                   out[_M_FX:_M_FX + 4], out[_M_FY:_M_FY + 4])
+    # wheel spin and brake actuators (one loop that vectorises), then the forces on the body
+    actuator = pv[P_TAU_BRAKE] > 0.0
+    tau_b, up, down, froll = pv[P_TAU_BRAKE], pv[P_BRAKE_UP], pv[P_BRAKE_DOWN], pv[P_FROLL]
+    for i in range(4):
+        fx = out[_M_FX + i]
+        xtb = x[TB + i]
+        tb = max(xtb, 0.0) if actuator else u[U_BRAKE + i]
+        rate = min(max((max(u[U_BRAKE + i], 0.0) - xtb) / tau_b, -down), up)
+        out[_W_DTB + i] = rate if actuator else 0.0
+        t_roll = froll * out[10 + i] * rw
+        t_other = u[U_DRIVE + i] - rw * fx
+        out[_W_DOM + i] = (t_other - _friction_torque_sel(t_other, x[OMEGA + i], tb + t_roll,
+                                                          jw)) / jw
     sum_fx = 0.0
     sum_fy = 0.0
     sum_mz = 0.0
+    arm = pv[P_ARM]
     for i in range(4):
-        xi, yi = _wheel_geometry(pv, i)
-        c, s = (cd, sd) if i < 2 else (1.0, 0.0)
-        fx, fy = fx4[i], fy4[i]
+        c, s = out[_W_C + i], out[_W_S + i]
+        fx, fy = out[_M_FX + i], out[_M_FY + i]
         fxb = c * fx - s * fy
         fyb = s * fx + c * fy
         sum_fx += fxb
         sum_fy += fyb
-        sum_mz += xi * fyb - yi * fxb - pv[P_ARM] * fy
-        if pv[P_TAU_BRAKE] > 0.0:
-            tb = max(x[TB + i], 0.0)
-            dx[TB + i] = _brake_rate(u[U_BRAKE + i], x[TB + i], pv[P_TAU_BRAKE],
-                                     pv[P_BRAKE_UP], pv[P_BRAKE_DOWN])
-        else:
-            tb = u[U_BRAKE + i]
-            dx[TB + i] = 0.0
-        t_roll = pv[P_FROLL] * fz[i] * rw
-        t_other = u[U_DRIVE + i] - rw * fx
-        dx[OMEGA + i] = (t_other - _friction_torque(t_other, x[OMEGA + i], tb + t_roll, jw)) / jw
+        sum_mz += out[_W_XI + i] * fyb - out[_W_YI + i] * fxb - arm * fy
+        dx[TB + i] = out[_W_DTB + i]
+        dx[OMEGA + i] = out[_W_DOM + i]
         out[2 + i] = fx
         out[6 + i] = fy
     f_aero = 0.5 * pv[P_RHO] * pv[P_CDA] * vx * abs(vx)
@@ -346,6 +427,19 @@ def _rhs_full(t, x, u, pv, tp, surf, wheel_surf, dx, out, outputs=True):
     dx[PSI] = r
     out[0] = ax
     out[1] = ay
+
+
+@njit(**_FAST, inline="always")
+def _friction_torque_sel(t_other, omega, capacity, jw):
+    """``_friction_torque`` with selects instead of branches (the same arithmetic on each
+    side, so the same value), for the vectorised wheel loop."""
+    hold = t_other + jw * omega * BRAKE_RATE_MAX
+    q = hold / capacity
+    inside = abs(q) <= 1.0
+    qq = q if inside else 1.0 / q
+    num = hold if inside else math.copysign(capacity, hold)
+    tf = num / math.sqrt(math.sqrt(1.0 + qq * qq * qq * qq))
+    return tf if capacity > 0.0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -387,6 +481,9 @@ def pack_params(vehicle, tyre_p, surf, tyre_model="mf", relaxation=True, tau_loa
     pv[P_CALPHA] = c_alpha
     pv[P_V_MF] = 2.0 * float(tyre_p[_mf_ix.VXLOW])
     pv[P_TAU_BRAKE], pv[P_BRAKE_UP], pv[P_BRAKE_DOWN] = brake_tau, brake_up, brake_down
+    tyre_p = np.ascontiguousarray(tyre_p, dtype=float)
+    pv[P_TAN_LO], pv[P_TAN_HI] = _mf4.tan_limits(tyre_p)
+    pv[P_MF_BENCH] = 1.0 if _mf4.bench_case(tyre_p) else 0.0
     return PlantParams(pv, np.ascontiguousarray(tyre_p, dtype=float),
                        np.ascontiguousarray(surf, dtype=float))
 
