@@ -30,6 +30,12 @@ The filter here is a small exact zero-order-hold discretisation of that SVF with
 coefficients (the shared ``estimators/svf.py`` computes its coefficients per channel and call,
 which cost 4x the whole friction pipeline on a 4 s log).
 
+Sensor-chain alignment (``SampleOptions.torque_lowpass_hz``): a sensor chain that low-passes
+the measured channels but not the torques (the paper noise: 50 Hz, ~4.5 ms delay) pairs a late
+domega/dt with a current brake torque; that alone biased the noise-free lambda* by +5..+9 %.
+The torques then pass the same filter first (:func:`sensor_lowpass_hz` reads the cut-off from
+a log's metadata).
+
 Braking events (per wheel, on the decimated samples): an event starts when the brake
 torque exceeds ``brake_on`` with ``v > v_min``; it ends at the first of: brake torque below
 ``brake_on``, speed below ``v_min``, an ABS/driver release (brake torque more than

@@ -19,6 +19,11 @@ source (measured ``vx_ref``, or bench truth ``true_vx`` when there is no ``vx_re
 The tables re-run the identification on the table's sensor channels (cheap: milliseconds), so
 both methods and both speed sources are scored from one file. The published figures of [ST]
 Tables 8.4/8.5 are printed in the notes beside ours.
+
+:func:`lambda_star_bound` gives the Cramér-Rao lower bound on the sd of lambda* that one
+braking event's wheel speed allows (bench logs, Burckhardt tyre): with the paper noise it is
+38-518 % of lambda* on the scored surfaces, which is why the 4 % paper-noise target of issue 5
+is out of reach (``benchmarks/bench_friction.py --bound``).
 """
 
 from __future__ import annotations
