@@ -113,6 +113,51 @@ def test_cli_estimate_forces_then_evaluate_json(step_steer_log, tmp_path):
     assert code == 0 and "Tyre forces" in so
 
 
+def test_cli_evaluate_shows_fixed_and_ls_baselines_on_the_same_data(step_steer_log, tmp_path):
+    """Issue 4 §3: the force table of ``evaluate`` carries the fixed-forgetting (0.99 per
+    sample) and memoryless-LS baselines beside the file's VEF estimate, re-run from the same
+    sensor columns with the same believed parameters: each baseline cell equals an
+    independent run of the estimator with that method (to 1e-9 %: same code, same data), and
+    the VEF cells equal the scores of the file's own est_ columns."""
+    import json
+
+    import pandas as pd
+
+    from contactpatch.estimators.forces import ForceEstimatorConfig, estimate_forces
+    from contactpatch.io.table import read_table
+    from contactpatch.vehicle.params import load_vehicle
+
+    out = tmp_path / "est.parquet"
+    perr = "m=+10%,Iz=+7%,Lf=+7%"
+    code, so, se = run_cli(["estimate", step_steer_log, "--what", "forces", "--out", out,
+                            "--param-error", perr])
+    assert code == 0, (so, se)
+    code, so, se = run_cli(["evaluate", out, "--json"])
+    assert code == 0, (so, se)
+    table = [t for t in json.loads(so) if t["kind"] == "forces"][0]
+    rows = {(r["force"], r["channel"]): r for r in table["rows"]}
+    assert any("fixed 0.99" in n and "LS" in n for n in table["notes"]), table["notes"]
+    df, _ = read_table(out)
+    sensors = df[[c for c in df.columns if not c.startswith("est_")]]
+    believed = load_vehicle(None).perturbed(m=1.10, iz=1.07, lf=1.07)
+    assert force_metrics(df)["kinds"]["fy_axle"]["e_max"] == pytest.approx(
+        rows["Fy (axle)", "worst"]["e_max %"], abs=1e-9)
+    for label, cfg in (("fixed 0.99", ForceEstimatorConfig(method="fixed", lam_fixed=10.0503)),
+                       ("LS", ForceEstimatorConfig(method="ls"))):
+        est = estimate_forces(sensors, believed, cfg).to_frame(index=sensors.index)
+        ref = force_metrics(pd.concat([sensors, est], axis=1))["kinds"]
+        for kind, force in (("fx", "Fx (wheel)"), ("fy_axle", "Fy (axle)")):
+            got = rows[force, "worst"]
+            assert got[f"{label} NRMSE %"] == pytest.approx(ref[kind]["nrmse"], rel=1e-4), (
+                label, kind, got, ref[kind])
+            assert got[f"{label} e_max %"] == pytest.approx(ref[kind]["e_max"], rel=1e-4)
+    # the 0.99 baseline lags: its Fx NRMSE is several times the VEF's on the step steer
+    fx = rows["Fx (wheel)", "worst"]
+    assert fx["fixed 0.99 NRMSE %"] > 1.5 * fx["NRMSE %"], fx
+    code, so, _ = run_cli(["evaluate", out])
+    assert code == 0 and "fixed 0.99" in so and "LS" in so, so
+
+
 def test_cli_missing_channel_exits_2_naming_it(step_steer_log, tmp_path):
     from contactpatch.io.table import read_table, write_table
 

@@ -82,15 +82,25 @@ def evaluate(df: pd.DataFrame, meta: dict) -> list[MetricTable]:
     m = force_metrics(df)
     if not m["channels"]:
         return []
+    base, base_note = baseline_metrics(df, meta)
     rows = []
     for est, v in m["channels"].items():
-        rows.append({"force": LABELS[v["kind"]], "channel": est.removeprefix("est_"),
-                     "e_max %": v["e_max"], "NRMSE %": v["nrmse"],
-                     "published e_max %": PUBLISHED.get(v["kind"], float("nan"))})
+        row = {"force": LABELS[v["kind"]], "channel": est.removeprefix("est_"),
+               "e_max %": v["e_max"], "NRMSE %": v["nrmse"],
+               "published e_max %": PUBLISHED.get(v["kind"], float("nan"))}
+        for label, bm in base.items():
+            ch = bm["channels"].get(est, {})
+            row[f"{label} e_max %"] = ch.get("e_max", float("nan"))
+            row[f"{label} NRMSE %"] = ch.get("nrmse", float("nan"))
+        rows.append(row)
     for kind, v in m["kinds"].items():
-        rows.append({"force": LABELS[kind], "channel": "worst", "e_max %": v["e_max"],
-                     "NRMSE %": v["nrmse"],
-                     "published e_max %": PUBLISHED.get(kind, float("nan"))})
+        row = {"force": LABELS[kind], "channel": "worst", "e_max %": v["e_max"],
+               "NRMSE %": v["nrmse"], "published e_max %": PUBLISHED.get(kind, float("nan"))}
+        for label, bm in base.items():
+            bk = bm["kinds"].get(kind, {})
+            row[f"{label} e_max %"] = bk.get("e_max", float("nan"))
+            row[f"{label} NRMSE %"] = bk.get("nrmse", float("nan"))
+        rows.append(row)
     manoeuvre = meta.get("manoeuvre", "") if isinstance(meta, dict) else ""
     if isinstance(manoeuvre, dict):
         manoeuvre = manoeuvre.get("name", "")
@@ -105,8 +115,83 @@ def evaluate(df: pd.DataFrame, meta: dict) -> list[MetricTable]:
         "published: max error 3.5 % (Fx), 14 % (Fy) with m +10 %, Iz +7 %, Lf +7 % [K]",
         f"estimator: param_error={est_meta.get('param_error', {})}, "
         f"identify_params={est_meta.get('identify_params', False)}",
+        base_note,
     )
     return [MetricTable(title=title, data=pd.DataFrame(rows), notes=notes, kind="forces")]
+
+
+BASELINE_FACTOR = 0.99
+"""Per-sample factor of the fixed-forgetting baseline in the force table: MATLAB
+``recursiveLS``'s typical ForgettingFactor (lambda = -ln(0.99)/dt = 10.05 1/s at 1 kHz)."""
+
+
+def baseline_metrics(df: pd.DataFrame, meta: dict) -> tuple[dict, str]:
+    """The issue 4 §3 baselines on the same data: ``({label: force_metrics(...)}, note)``.
+
+    Re-runs the force estimator from the sensor columns of ``df`` (an estimate table keeps its
+    input's channels) with the parameters the file's estimate believed
+    (``meta["estimate"]["vehicle_believed"]``; with ``identify_params`` the identified m, Iz,
+    Lf from ``meta["estimate"]["identification"]`` from its ``t_freeze``, re-identified if
+    that record is absent), once with fixed forgetting at :data:`BASELINE_FACTOR` per sample
+    (label ``"fixed 0.99"``) and once as the memoryless per-sample least squares (``"LS"``).
+    The file's own est_ columns are not touched. Returns ``({}, reason)`` when the sensor
+    channels or the believed parameters are missing. Percentages as :func:`force_metrics`.
+    """
+    from contactpatch.errors import InputError
+    from contactpatch.estimators.forces import (
+        REQUIRED,
+        ForceEstimatorConfig,
+        estimate_forces,
+    )
+
+    est_meta = meta.get("estimate", {}) if isinstance(meta, dict) else {}
+    est_meta = est_meta if isinstance(est_meta, dict) else {}
+    believed = est_meta.get("vehicle_believed")
+    if not all(c in df.columns for c in REQUIRED) or not isinstance(believed, dict):
+        return {}, ("baselines (fixed forgetting, memoryless LS): not shown, the table lacks "
+                    "the sensor channels or the believed vehicle parameters")
+    import dataclasses
+    from pathlib import Path
+
+    from contactpatch.vehicle.params import VehicleParams
+
+    try:
+        fields = {f.name for f in dataclasses.fields(VehicleParams)}
+        vals = {k: v for k, v in believed.items() if k in fields}
+        vals["tyre_file"] = Path(vals["tyre_file"])
+        vals["tyre_overrides"] = tuple(dict(vals.get("tyre_overrides", {})).items())
+        vehicle = VehicleParams(**vals)
+        switch = None
+        if est_meta.get("identify_params"):
+            ident = est_meta.get("identification")
+            if isinstance(ident, dict):
+                switch = (float(ident["t_freeze"]), dataclasses.replace(
+                    vehicle, m=float(ident["m"]), iz=float(ident["iz"]), lf=float(ident["lf"]),
+                    lr=float(ident["lr"])))
+            else:
+                from contactpatch.estimators.parameters import identify_parameters
+
+                found = identify_parameters(df, vehicle)
+                switch = (found.t_freeze, found.vehicle)
+        t = df["t"].to_numpy(dtype=float)
+        dt = float(np.median(np.diff(t)))
+        lam = -float(np.log(BASELINE_FACTOR)) / dt
+        out = {}
+        for label, cfg in ((f"fixed {BASELINE_FACTOR:g}",
+                            ForceEstimatorConfig(method="fixed", lam_fixed=lam)),
+                           ("LS", ForceEstimatorConfig(method="ls"))):
+            est = estimate_forces(df, vehicle, cfg, switch).to_frame(index=df.index)
+            scored = pd.concat([df[[c for c in df.columns if not c.startswith("est_")]], est],
+                               axis=1)
+            out[label] = force_metrics(scored)
+    except (InputError, KeyError, TypeError, ValueError) as exc:
+        return {}, f"baselines (fixed forgetting, memoryless LS): not computed ({exc})"
+    note = (f"baselines re-run on the same sensor columns with the same believed parameters"
+            f"{' and identified values' if switch else ''}: 'fixed {BASELINE_FACTOR:g}' = "
+            f"fixed forgetting, factor {BASELINE_FACTOR:g} per sample (lambda {lam:.3g} 1/s, "
+            "MATLAB recursiveLS-typical); 'LS' = memoryless per-sample least squares; the "
+            "unprefixed columns score this file's est_ columns (VEF by default)")
+    return out, note
 
 
 SWEEP_FACTORS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.93, 0.95, 0.97, 0.98,
