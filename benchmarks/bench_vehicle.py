@@ -11,15 +11,29 @@ Runs, in one process, a 10 s manoeuvre at 1 kHz:
   1 kHz (timed on ``--mb-seconds`` simulated seconds and scaled to 10 s: it is pure Python),
   and its single-track drift model ``vehicle_dynamics_std`` with ``scipy.integrate.odeint``.
 
-Prints wall times, real-time factors (simulated s / wall s) and the ratios. Targets (issue 3):
->= 500x real time single run on one core; >= 50x faster than commonroad MB at the same step.
+``--profile`` adds where a step's time goes: the plant right-hand side per call (stage 1 with
+the outputs, stages 2-4 without), the 4-wheel MF pass alone, the controllers and recording
+(kernel minus 4 right-hand sides), and a fixed reference workload (40 000 scalar MF calls)
+timed in the same run, so that figures taken under different machine loads can be compared
+as ratios.
 
-    python benchmarks/bench_vehicle.py [--batch 8] [--mb-seconds 0.5]
+Prints wall times (best of ``--repeat``), real-time factors (simulated s / wall s), the ratios
+and the load average. Targets (issue 3): >= 500x real time single run on one core; >= 50x
+faster than commonroad MB at the same step.
+
+Measured 2026-12-13 (AMD EPYC Zen 1 at 2.0 GHz, 2 cores shared with other jobs, load 2-3):
+kernel 8.0 -> ~4.5 us per step (125x -> ~220x real time), simulate() ~100x -> ~160x;
+commonroad MB / kernel ~70x -> ~120x. The 500x single-run target is not met on this machine:
+the 16 combined-slip MF evaluations of an RK4 step alone take ~2 us (see the report in the
+commit log and --profile).
+
+    python benchmarks/bench_vehicle.py [--batch 8] [--mb-seconds 0.5] [--profile]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -78,6 +92,76 @@ def contactpatch_runs(batch: int, repeat: int):
             _best(batch_threads, 1))
 
 
+def profile(repeat: int):
+    """(rhs with outputs [s], rhs stage [s], MF 4-wheel pass [s], kernel per step [s],
+    reference [s]) per call: where a step's time goes."""
+    from numba import njit
+
+    from contactpatch.bench.integrate import run
+    from contactpatch.bench.manoeuvres import build
+    from contactpatch.bench.simulate import _controls, simulate
+    from contactpatch.tyre import _mf_wheels4 as w4
+    from contactpatch.tyre.magic_formula import mf_fx_fy
+    from contactpatch.vehicle import model as md
+    from contactpatch.vehicle.params import load_vehicle
+
+    res = simulate("step-steer", duration=T_SIM)
+    pp = res.plant
+    xs, us = res.raw.x, res.raw.u
+
+    @njit(cache=True)
+    def rhs_loop(xs, us, pv, tp, surf, n, outputs):
+        dx = np.zeros(md.N_STATE)
+        out = np.zeros(md.N_BUF)
+        ws = np.zeros(4, dtype=np.int64)
+        acc = 0.0
+        for k in range(n):
+            j = k % xs.shape[0]
+            md._rhs_full(0.0, xs[j], us[j], pv, tp, surf, ws, dx, out, outputs)
+            acc += dx[0]
+        return acc
+
+    @njit(cache=True)
+    def mf_loop(xs, tp, t_lo, t_hi, n):
+        buf = np.zeros(w4.N_WORK)
+        acc = 0.0
+        for k in range(n):
+            j = k % xs.shape[0]
+            for i in range(4):
+                buf[w4.F_FZ * 4 + i] = 3500.0 + 100.0 * xs[j, md.AYL] * (i - 1.5)
+                buf[w4.F_KAPPA * 4 + i] = xs[j, md.KAPPA + i]
+                buf[w4.F_TAN_ALPHA * 4 + i] = xs[j, md.TANA + i]
+                buf[w4.F_VX * 4 + i] = xs[j, md.VX]
+                buf[w4.F_MU * 4 + i] = 1.0
+            w4.bench4_in_buffer(tp, t_lo, t_hi, buf, 0)
+            acc += buf[w4.F_FX * 4] + buf[w4.F_FY * 4 + 1]
+        return acc
+
+    @njit(cache=True)
+    def reference(p, n):
+        acc = 0.0
+        for k in range(n):
+            fx, fy = mf_fx_fy(p, 4000.0 + k % 7, -0.01 * (k % 5), 0.02, 0.0, 25.0, 1.0)
+            acc += fx + fy
+        return acc
+
+    n = 40000
+    t_lo, t_hi = w4.tan_limits(pp.tp)
+    rhs_loop(xs, us, pp.pv, pp.tp, pp.surf, 10, True)
+    rhs_loop(xs, us, pp.pv, pp.tp, pp.surf, 10, False)
+    mf_loop(xs, pp.tp, t_lo, t_hi, 10)
+    reference(pp.tp, 10)
+    scn = build("step-steer", duration=T_SIM)
+    ctrl = _controls(scn, load_vehicle(), {})
+    tables = scn.tables()
+    kernel = _best(lambda: run(xs[0], T_SIM, RATE, pp, res.road, ctrl, tables), repeat)
+    return (_best(lambda: rhs_loop(xs, us, pp.pv, pp.tp, pp.surf, n, True), repeat) / n,
+            _best(lambda: rhs_loop(xs, us, pp.pv, pp.tp, pp.surf, n, False), repeat) / n,
+            _best(lambda: mf_loop(xs, pp.tp, t_lo, t_hi, n), repeat) / n,
+            kernel / (T_SIM * RATE + 1),
+            _best(lambda: reference(pp.tp, n), repeat))
+
+
 def _rk4(f, x0, u, p, h, n):
     x = np.array(x0, dtype=float)
     for _ in range(n):
@@ -119,7 +203,19 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="best of N for single runs")
     ap.add_argument("--mb-seconds", type=float, default=0.5,
                     help="simulated seconds of the commonroad MB run (scaled to 10 s)")
+    ap.add_argument("--profile", action="store_true", help="also print where a step goes")
     a = ap.parse_args()
+    if a.profile:
+        rhs_out, rhs_stage, mf4, step, ref = profile(a.repeat)
+        print("profile (per call, best of N)")
+        print(f"  plant rhs, stage 1 (with outputs)     {rhs_out * 1e9:8.0f} ns")
+        print(f"  plant rhs, stages 2-4                 {rhs_stage * 1e9:8.0f} ns")
+        print(f"    of which the 4-wheel MF pass        {mf4 * 1e9:8.0f} ns")
+        print(f"  kernel per RK4 step                   {step * 1e9:8.0f} ns")
+        print(f"    controllers, road, recording (rest) "
+              f"{(step - rhs_out - 3 * rhs_stage) * 1e9:8.0f} ns")
+        print(f"  reference: 40 000 scalar MF calls     {ref * 1e3:8.2f} ms "
+              f"(kernel step / reference = {step / ref * 1e3:.3f} per mille)")
     kernel, full, bk, bf, bt = contactpatch_runs(a.batch, a.repeat)
     mb, std = commonroad_runs(a.mb_seconds)
     rows = [
@@ -138,6 +234,7 @@ def main() -> None:
     print(f"ratio commonroad MB / contactpatch simulate():  {mb / full:8.1f}x")
     print(f"ratio commonroad STD odeint / contactpatch kernel: {std / kernel:5.1f}x")
     print("targets: >= 500x real time single run; >= 50x faster than commonroad MB")
+    print("load average: " + " ".join(f"{v:.2f}" for v in os.getloadavg()))
 
 
 if __name__ == "__main__":

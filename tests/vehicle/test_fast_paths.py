@@ -130,3 +130,32 @@ def test_cursor_interpolation_equals_numpy_interp_bit_for_bit():
             got = _interp_cursor(float(x), xp, fp, cur, 1)
             ref = float(np.interp(x, xp, fp))
             assert got == ref, (n, x, got, ref)
+
+
+def test_kinematic_slip_angle_output_equals_atan2_to_1e14():
+    """Stage-1 outputs: alpha_kin = atan2(v_wy, |v_wx|) from the fast arctangent, including a
+    wheel at standstill (v_wx = 0: +-pi/2 or 0) and reversing."""
+    veh = load_vehicle()
+    tyre = load_tyre(veh.tyre_file, overrides=dict(veh.tyre_overrides), zero_shifts=True)
+    surf = np.array([[1.0, 1.28, 23.99, 0.52, 0.17, 1.17]])
+    pp = md.pack_params(veh, tyre.p, surf)
+    rng = np.random.default_rng(9)
+    worst = 0.0
+    for k in range(300):
+        x = md.initial_state(veh, 20.0)
+        x[md.VX] = rng.choice([rng.normal(0, 30.0), 0.0]) if k % 10 else 0.0
+        x[md.VY] = rng.normal(0.0, 2.0) if k % 20 else 0.0
+        x[md.R] = rng.normal(0.0, 0.5) if k % 20 else 0.0
+        u = np.zeros(md.N_INPUT)
+        u[md.U_DELTA] = rng.normal(0.0, 0.1)
+        _, out = md.plant_outputs(0.0, x, u, pp)
+        c, s = math.cos(u[0]), math.sin(u[0])
+        for i in range(4):
+            xi, yi = md._wheel_geometry(pp.pv, i)
+            ci, si = (c, s) if i < 2 else (1.0, 0.0)
+            vbx, vby = x[0] - x[2] * yi, x[1] + x[2] * xi
+            ref = math.atan2(-si * vbx + ci * vby, abs(ci * vbx + si * vby))
+            # 1e-15 rad absolute: the kernel forms v_wy with fused multiply-adds (a few ulps of
+            # a cancelling sum); relative to the angle, the arctangent's 1e-15 and a division
+            worst = max(worst, abs(out[18 + i] - ref) / (abs(ref) + 1e-1))
+    assert worst < 1e-14, f"largest difference {worst:.3g} of (|alpha| + 0.1 rad)"

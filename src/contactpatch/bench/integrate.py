@@ -4,6 +4,13 @@ Per step k (t = k h): the controllers read the state x_k and set u_k (steer, dri
 torques), held constant over the step (zero-order hold); the four RK4 stages evaluate the plant
 with the road map looked up from each stage's own ground position. Every ``n_sub``-th step is
 recorded. ``u`` is also returned on the integration grid so that an oracle can replay it.
+
+Speed (issue 3 §7; ``benchmarks/bench_vehicle.py``): the four stages go through one call site
+of the plant (``_rhs_road`` is inlined there once), the driver tables are read with a cursor
+(``_interp_cursor``, equal to ``np.interp``), and nothing in the step makes an array view
+(in numba each view costs a reference-count round trip, about 13 ns on the reference machine:
+more than a tyre's arithmetic). The arithmetic of the step is unchanged: the same classic RK4
+with the same stage combination (k1 + 2 k2 + 2 k3 + k4, summed in that order).
 """
 
 from __future__ import annotations

@@ -64,10 +64,36 @@ class SimulationResult:
         return write_table(path, self.table, self.meta, force=force)
 
 
+_LOADED: dict = {}
+"""Parsed vehicle and tyre files, keyed on the file's path, size and modification time (and
+the tyre overrides): a batch of runs parses each file once. The values are immutable
+(frozen VehicleParams; TyreModel with a read-only coefficient array)."""
+_LOADED_MAX = 64
+
+
+def _file_key(path: Path):
+    st = path.stat()
+    return (str(path.resolve()), st.st_size, st.st_mtime_ns)
+
+
+def _memo(key, make):
+    if key not in _LOADED:
+        if len(_LOADED) >= _LOADED_MAX:
+            _LOADED.clear()
+        _LOADED[key] = make()
+    return _LOADED[key]
+
+
 def _resolve_vehicle(vehicle) -> VehicleParams:
     if isinstance(vehicle, VehicleParams):
         return vehicle
-    return load_vehicle(vehicle)
+    from contactpatch.vehicle.params import BUILTIN_VEHICLES, DEFAULT_VEHICLE
+
+    source = DEFAULT_VEHICLE if vehicle is None else vehicle
+    path = BUILTIN_VEHICLES.get(str(source), Path(source))
+    if not path.is_file():
+        return load_vehicle(vehicle)                # raises its InputError
+    return _memo(("vehicle", str(source), *_file_key(path)), lambda: load_vehicle(vehicle))
 
 
 def _resolve_tyre(tyre, vehicle: VehicleParams):
@@ -76,7 +102,9 @@ def _resolve_tyre(tyre, vehicle: VehicleParams):
     path = Path(tyre) if tyre is not None else vehicle.tyre_file
     if not path.is_file():
         raise InputError("tyre file not found or not readable", file=path)
-    return load_tyre(path, overrides=dict(vehicle.tyre_overrides), zero_shifts=True)
+    overrides = tuple(vehicle.tyre_overrides)
+    return _memo(("tyre", *_file_key(path), overrides),
+                 lambda: load_tyre(path, overrides=dict(overrides), zero_shifts=True))
 
 
 def _mf_road_scale(tyre, name: str) -> float:

@@ -65,6 +65,18 @@ commands integrates it too. ``tau_b = 0`` switches it off (torque = command).
 
 The plant also carries the ground position (X, Y) and heading psi for the road map and the
 path follower.
+
+Evaluation (speed, issue 3 §7; the equations above are unchanged): the right-hand side runs
+its per-wheel work in branch-free loops over the four wheels (geometry, relaxation lengths,
+kinematics, wheel spin and brake actuator), keeps every intermediate in the caller's buffer
+``out`` (no allocation, no array views), caches cos/sin of the steer over the RK4 step (u is
+held), and hands the four tyres to the 4-wheel MF pass of ``tyre/_mf_wheels4.py`` in one
+buffer; for the bench tyres (``_mf_wheels4.bench_case``: gamma = 0, no combined-slip shifts)
+that pass drops the terms that are exactly zero. Two functions are replaced by bounded-error
+forms: exp(-PTX3 dfz) of the relaxation length and exp(PKX3 dfz) of Kxk (polynomial, 2e-15
+relative) and the kinematic slip-angle output atan2 (fast arctangent, 1e-15 relative); both
+are tested against the library functions (tests/vehicle/test_fast_paths.py), and the solve_ivp
+oracle tests (tests/bench/test_bench_oracle.py) are unchanged.
 """
 
 from __future__ import annotations
@@ -361,11 +373,16 @@ def _rhs_full(t, x, u, pv, tp, surf, wheel_surf, dx, out, outputs=True):
         if outputs:
             out[14 + i] = slip_kin
     if outputs:
+        # kinematic slip angle atan2(v_wy, |v_wx|) = atan(v_wy/|v_wx|) (|v_wx| >= 0), with the
+        # one-division arctangent of _mf_wheels4 (1e-15 relative), +-pi/2 at |v_wx| = 0
         for i in range(4):
             c, s = out[_W_C + i], out[_W_S + i]
             vbx = vx - r * out[_W_YI + i]
             vby = vy + r * out[_W_XI + i]
-            out[18 + i] = math.atan2(-s * vbx + c * vby, abs(c * vbx + s * vby))
+            vwy = -s * vbx + c * vby
+            avx = abs(c * vbx + s * vby)
+            a = _mf4._atan1(vwy / avx) if avx > 0.0 else math.copysign(0.5 * math.pi, vwy)
+            out[18 + i] = a if (avx > 0.0 or vwy != 0.0) else vwy
     # the four tyres
     if int(pv[P_TYRE_MODEL]) == TYRE_BURCKHARDT:
         for i in range(4):
