@@ -303,12 +303,142 @@ def test_paper_noise_axle_fy_nrmse_within_8_percent(bench_runs, car, name):
 
 @pytest.mark.parametrize("name", MANOEUVRES)
 def test_vef_beats_matlab_like_fixed_forgetting_on_bench(bench_runs, car, name):
-    """Fixed forgetting factor 0.99 per sample (lam_fixed = 10.05 1/s), MATLAB-typical."""
-    for noise in ("none", "paper"):
-        vef = _kinds(bench_runs[name, noise], car)
-        fixed = _kinds(bench_runs[name, noise], car, ForceEstimatorConfig(method="fixed"))
+    """Fixed forgetting factor 0.99 per sample (lam_fixed = 10.05 1/s), MATLAB-typical, on
+    all three cases (clean, paper noise, m +10 % / Iz +7 % / Lf +7 %): VEF has the lower NRMSE
+    on 17 of the 18 (case, force) pairs. The exception, stated in the forces docstring: the
+    step steer with parameter error, axle Fy, where the bias of the wrong parameters dominates
+    and the slow 0.99 averages it (measured NRMSE 11.77 % vs VEF 12.27 %): asserted to stay a
+    near tie (within 10 %), not a VEF win."""
+    cases = (("none", car), ("paper", car), ("param", car.perturbed(**PARAM_ERROR)))
+    for case, vehicle in cases:
+        df = bench_runs[name, "none" if case == "param" else case]
+        vef = _kinds(df, vehicle)
+        fixed = _kinds(df, vehicle, ForceEstimatorConfig(method="fixed"))
         for kind in ("fx", "fy_axle"):
-            assert vef[kind]["nrmse"] < fixed[kind]["nrmse"], (noise, _fmt(vef), _fmt(fixed))
+            if (name, case, kind) == ("step-steer", "param", "fy_axle"):
+                ratio = vef[kind]["nrmse"] / fixed[kind]["nrmse"]
+                assert 0.9 < ratio < 1.1, (case, ratio, _fmt(vef), _fmt(fixed))
+                continue
+            assert vef[kind]["nrmse"] < fixed[kind]["nrmse"], (case, _fmt(vef), _fmt(fixed))
+
+
+def test_memoryless_ls_beats_vef_on_every_clean_fx_case(bench_runs, car):
+    """The forces docstring's LS finding: without noise the only error of VEF is its lag
+    (tau ~ 5 ms), which the memoryless per-sample LS does not have, so LS has the lower Fx
+    NRMSE on every clean run (measured 0.10/0.27/0.14 % vs VEF 0.18/0.44/0.56 %); and over
+    all 18 (case, force) pairs LS is never worse than VEF by more than 20 % NRMSE (measured
+    worst 1.12, brake-lane-change with noise, axle Fy): VEF's memory buys little here."""
+    worst = 0.0
+    for name in MANOEUVRES:
+        for case, vehicle in (("none", car), ("paper", car),
+                              ("param", car.perturbed(**PARAM_ERROR))):
+            df = bench_runs[name, "none" if case == "param" else case]
+            vef = _kinds(df, vehicle)
+            ls = _kinds(df, vehicle, ForceEstimatorConfig(method="ls"))
+            if case == "none":
+                assert ls["fx"]["nrmse"] < vef["fx"]["nrmse"], (name, _fmt(ls), _fmt(vef))
+            for kind in ("fx", "fy_axle"):
+                worst = max(worst, ls[kind]["nrmse"] / vef[kind]["nrmse"])
+    assert worst < 1.2, worst
+
+
+def _wheel_emax(df, est, prefix):
+    """e_max % and NRMSE % of est_<prefix>_<w> against true_<prefix>_<w> after 0.2 s (DESIGN.md
+    definitions: normalised by the largest |F| and the largest channel RMS of the kind)."""
+    keep = df["t"].to_numpy() >= 0.2
+    truth = df[[f"true_{prefix}_{w}" for w in WHEELS]].to_numpy()[keep]
+    got = est[[f"est_{prefix}_{w}" for w in WHEELS]].to_numpy()[keep]
+    err = got - truth
+    return (100 * np.abs(err).max() / np.abs(truth).max(),
+            100 * np.sqrt((err**2).mean(0)).max() / np.sqrt((truth**2).mean(0)).max())
+
+
+@pytest.mark.parametrize("name", MANOEUVRES)
+def test_vertical_loads_against_bench_truth_catch_a_swapped_roll_distribution(
+        bench_runs, car, name):
+    """est_fz_<w> (quasi-static load transfer, METHODS.md §A) against the bench's true_fz_<w>
+    (its dynamic roll/pitch model). Measured e_max 1.22/1.70/1.54 % clean, 1.93/2.23/1.92 %
+    with the paper's noise (step-steer, brake-lane-change, mu-split): bound 2.5 % clean (the
+    transient load transfer the quasi-static model lacks, +50 % margin) and 3.0 % with noise.
+    Swapping chi and 1 - chi (front/rear roll-stiffness share) gives 6.15/5.71/3.83 % clean:
+    the bound catches it on every manoeuvre (asserted with the mutated parameters)."""
+    import dataclasses
+
+    for noise, bound in (("none", 2.5), ("paper", 3.0)):
+        df = bench_runs[name, noise]
+        e, _ = _wheel_emax(df, estimate_forces(df, car).to_frame(index=df.index), "fz")
+        assert e <= bound, (noise, e)
+    df = bench_runs[name, "none"]
+    swapped = dataclasses.replace(car, chi_front=1.0 - car.chi_front)
+    e_bad, _ = _wheel_emax(df, estimate_forces(df, swapped).to_frame(index=df.index), "fz")
+    assert e_bad > 2.5, e_bad
+
+
+WHEEL_FY_BOUND = {"step-steer": 10.5, "brake-lane-change": 11.0, "mu-split-lane-change": 19.5}
+"""e_max % of est_fy_<w> (clean): measured 9.14 / 9.49 / 16.87 %, +15 % margin."""
+
+
+@pytest.mark.parametrize("name", MANOEUVRES)
+def test_wheel_lateral_forces_against_bench_truth(bench_runs, car, name):
+    """est_fy_<w> (axle force split by estimated Fz) against true_fy_<w>, clean runs: the
+    split by load is the weak part (the tyres' load sensitivity makes the inner/outer shares
+    differ from the Fz shares; on mu-split the two sides also have different friction), so
+    the per-wheel error is several times the axle error: measured e_max 9.14/9.49/16.87 %
+    (axle 2.42/1.97/2.48 %); bounds WHEEL_FY_BOUND (+15 %). The split sums back to the axle
+    force exactly."""
+    df = bench_runs[name, "none"]
+    est = estimate_forces(df, car).to_frame(index=df.index)
+    e, nrmse = _wheel_emax(df, est, "fy")
+    assert e <= WHEEL_FY_BOUND[name], (e, nrmse)
+    k = _kinds(df, car)
+    assert e > 2 * k["fy_axle"]["e_max"], "the split is no longer the dominant error: update"
+    np.testing.assert_allclose(est["est_fy_fl"] + est["est_fy_fr"], est["est_fy_front"],
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(est["est_fy_rl"] + est["est_fy_rr"], est["est_fy_rear"],
+                               rtol=0, atol=1e-9)
+
+
+IDENT_BOUND = {"m": 2.0, "iz": 3.0, "lf": 2.0}
+"""|error| % of the identified m, Iz, Lf against the bench's truth. Measured on the three
+preamble runs (believed m +10 %, Iz +7 %, Lf +7 %): m -0.5/-0.5/-0.9 %, Iz +0.4/+0.4/-0.2 %,
+Lf -0.4/-0.4/-0.7 % (mu 0.3 / 0.5 roads: Lf -0.4 / -1.1 %, Iz 0.0 / +1.1 %); the bounds are
+about twice the worst of these. Before the cubic axle-force terms mu-split gave Lf -7.6 %."""
+
+
+@pytest.mark.parametrize("name", MANOEUVRES)
+def test_identification_recovers_m_iz_lf_on_the_bench(bench_runs, car, name):
+    """identify_parameters on the bench's identification preamble, from the paper's wrong
+    beliefs, against the true m, Iz, Lf of the simulated car (IDENT_BOUND), with no note."""
+    from contactpatch.estimators.parameters import identify_parameters
+
+    ident = identify_parameters(bench_runs[name, "preamble"], car.perturbed(**PARAM_ERROR))
+    errs = {"m": 100 * (ident.m / car.m - 1), "iz": 100 * (ident.iz / car.iz - 1),
+            "lf": 100 * (ident.lf / car.lf - 1)}
+    assert not ident.notes, ident.notes
+    for key, bound in IDENT_BOUND.items():
+        assert abs(errs[key]) <= bound, (key, errs, ident.samples)
+
+
+def test_vertical_loads_match_methods_formula_independently(car):
+    """vertical_loads (njit kernel over samples) against METHODS.md §A written out in numpy:
+    longitudinal transfer m a_x h / L, lateral m a_y h chi / T_f front and (1 - chi) rear,
+    upper sign left, clipped at 0 (equal to 1e-9 N: the same formula)."""
+    rng = np.random.default_rng(0)
+    ax = rng.normal(0, 3, 500)
+    ay = rng.normal(0, 5, 500)
+    ax[0], ay[0] = 0.0, 40.0  # a lifted wheel: clipped at 0
+    g = 9.80665
+    m, h, big_l, chi = car.m, car.h, car.wheelbase, car.chi_front
+    lon_f = m * g * car.lr / (2 * big_l) - m * ax * h / (2 * big_l)
+    lon_r = m * g * car.lf / (2 * big_l) + m * ax * h / (2 * big_l)
+    lat_f = chi * m * ay * h / car.tf
+    lat_r = (1 - chi) * m * ay * h / car.tr
+    ref = np.maximum(np.column_stack([lon_f - lat_f, lon_f + lat_f, lon_r - lat_r,
+                                      lon_r + lat_r]), 0.0)
+    got = vertical_loads(ax, ay, car)
+    assert ref[0].min() == 0.0 and got.shape == (500, 4)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9)
+    assert vertical_loads(0.0, 0.0, car).shape == (1, 4)
 
 
 @pytest.mark.parametrize("name", MANOEUVRES)

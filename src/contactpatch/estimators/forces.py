@@ -650,15 +650,21 @@ def regressor(delta: float, p: VehicleParams, fres: bool = False) -> np.ndarray:
 
 def vertical_loads(ax, ay, p: VehicleParams) -> np.ndarray:
     """Quasi-static loads Fz [N] (N, 4) from a_x, a_y [m/s^2] (METHODS.md §A, upper sign left)."""
-    ax = np.atleast_1d(np.asarray(ax, float))
-    ay = np.atleast_1d(np.asarray(ay, float))
-    veh = vehicle_vector(p)
+    ax, ay = np.broadcast_arrays(np.atleast_1d(np.asarray(ax, float)),
+                                 np.atleast_1d(np.asarray(ay, float)))
     out = np.empty((ax.shape[0], 4))
-    fz = np.zeros(4)
-    for k in range(ax.shape[0]):  # edge helper, short inputs (the kernel path does the logs)
-        _loads(ax[k], ay[k], veh, fz)
-        out[k] = fz
+    _loads_run(np.ascontiguousarray(ax), np.ascontiguousarray(ay), vehicle_vector(p), out)
     return out
+
+
+@njit(cache=True)
+def _loads_run(ax, ay, veh, out):
+    """:func:`_loads` per sample into out (N, 4) (the estimator's own arithmetic)."""
+    fz = np.zeros(4)
+    for k in range(ax.shape[0]):
+        _loads(ax[k], ay[k], veh, fz)
+        for i in range(4):
+            out[k, i] = fz[i]
 
 
 def check_channels(df: pd.DataFrame, where: str | None = None) -> None:

@@ -22,11 +22,23 @@ METHODS.md §D, each a recursive least-squares fit (no forgetting, mu = 1) run o
   Then ``Lf = (D + Cr L)/(Cf + Cr)`` with the wheelbase L known.
   theta0 = [1e5, 1e5, 0] [N/rad, N/rad, N m/rad], P0 = 1e12 I, sigma 100 N
   (a weak prior: with 1e10 I it still pulled the weakly excited D towards 0 by 2 %).
+  **Onset of saturation** (``saturation=True``, default): each axle force gets a cubic term,
+  ``Fy_f = Cf a_f - Ef a_f^3``, ``Fy_r = Cr a_r - Er a_r^3`` (the odd Taylor term of any tyre
+  curve, Magic Formula included), with the slip angles a_f = delta - beta - Lf r/u,
+  a_r = -beta + Lr r/u of the previous pass (six passes), Ef, Er unknowns with prior 1e18.
+  Why: on low friction the preamble's slip angles (~9 mrad) use half of the grip, the axle
+  curves bend, and the linear fit takes that for a shorter Lf. Measured on the bench preamble
+  with correct beliefs (issue 4 review): mu-split-lane-change (left mu 0.3) Lf -7.6 %
+  (0.8167 vs 0.8839 m) linear, -0.7 % with the cubic term; uniform mu 0.3 -13.9 % -> -0.4 %,
+  mu 0.5 -4.3 % -> -1.1 %, dry -1.2 % -> -0.4 %; Iz (D3, same cubic model) within 1.1 % on
+  all four. Not the VDC (switching it off changed Lf by 0.1 %) nor the left/right asymmetry
+  (uniform 0.3 is worse than the split). Beyond the cubic range (a_y near the grip limit) the
+  model fails again; the |a_y| < 3 m/s^2 gate assumes mu >~ 0.3.
 * **D3, yaw inertia.** ``Iz r_dot = Lf Fy_f - Lr Fy_r + M_x`` with ``Fy_f = Cf (delta - beta -
   Lf r/u)``, ``Fy_r = Cr (-beta + Lr r/u)`` and M_x the yaw moment of the longitudinal forces
   (delta and tracks as in [K] eq 1); theta = [Iz], theta0 = Iz_believed, P0 = (0.5 Iz)^2, sigma
-  200 N m. D3 runs over the same window after D2 (the window is buffered), so all three are
-  known at the freeze time t0 + window.
+  200 N m (with the cubic terms of D2 in Fy_f, Fy_r). D3 runs over the same window after D2
+  (the window is buffered), so all three are known at the freeze time t0 + window.
 
 Signals are those of the force estimator (same state-variable filter). A step without enough
 excitation (fewer than ``min_samples`` gated samples, or a result outside its physical range)
@@ -79,6 +91,7 @@ class IdentificationConfig:
     leak_s: time constant of the sideslip integrator [s]; min_samples: gated samples needed per
     step; sigma_*: measurement standard deviations [N, N, N m] (they set the RLS weight against
     the prior); relaxation: model the tyres' lateral relaxation (first-order lag sigma/u);
+    saturation: cubic axle-force terms in D2/D3 (onset of saturation, see the module notes);
     max_sd: a parameter is accepted only if its standard deviation (RLS P with those sigmas)
     is below this fraction of its scale (m, wheelbase, Iz)."""
 
@@ -87,6 +100,7 @@ class IdentificationConfig:
     leak_s: float = 5.0
     min_samples: int = 200
     relaxation: bool = True
+    saturation: bool = True
     max_sd: float = 0.02
     sigma_mass: float = 200.0
     sigma_lat: float = 100.0
@@ -215,18 +229,26 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
         # is linear in [Cf, Cr, D] for a given Lr, and sigma depends on the static loads, i.e.
         # on m and Lf: three passes from the believed Lr (and loads) converge
         lf_try = p.lf
-        for _ in range(3):
+        for _ in range(6 if config.saturation else 3):
             cur = dataclasses.replace(p, m=m_hat, lf=lf_try, lr=big_l - lf_try)
             sig_f, sig_r = relaxation_lengths(cur) if config.relaxation else (0.0, 0.0)
             lag_f = _lag_filter(u_safe, sig_f, dt)
             lag_r = _lag_filter(u_safe, sig_r, dt)
             rho_f = lag_f(rho)
             d_rho = lag_r(rho) - rho_f  # rear minus front lag of r/u (0 without relaxation)
-            phi2 = np.column_stack([lag_f(delta_h - beta), -lag_r(beta) + cur.lr * d_rho,
-                                    -rho_f])
-            th, cov = _rls_fit(y2, phi2, lin, [1e5, 1e5, 0.0], np.eye(3) * P0_LATERAL,
+            cols = [lag_f(delta_h - beta), -lag_r(beta) + cur.lr * d_rho, -rho_f]
+            if config.saturation:
+                af = delta_h - beta - lf_try * rho
+                ar = -beta + cur.lr * rho
+                cols += [-lag_f(af ** 3), -lag_r(ar ** 3)]
+            phi2 = np.column_stack(cols)
+            nth = phi2.shape[1]
+            th, cov = _rls_fit(y2, phi2, lin, [1e5, 1e5, 0.0] + [0.0] * (nth - 3),
+                               np.eye(nth) * P0_LATERAL * np.array([1, 1, 1, 1e6, 1e6][:nth]),
                                config.sigma_lat, dt)
-            cf, cr, d = (float(v) for v in th)
+            cov = cov[:3, :3]
+            cf, cr, d = (float(v) for v in th[:3])
+            ef, er = (float(th[3]), float(th[4])) if nth == 5 else (0.0, 0.0)
             lf_try = (d + cr * big_l) / (cf + cr) if cf + cr > 0 else float("nan")
             if not 0.0 < lf_try < big_l:
                 break
@@ -248,8 +270,10 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
     if math.isfinite(cf) and not any(n.startswith("Lf") for n in notes):
         lr_hat = big_l - lf_hat
         # same high-pass on every term as in D2 (beta is the leaky one)
-        fyf = cf * lag_f(delta_h - beta - lf_hat * rho)
-        fyr = cr * lag_r(-beta + lr_hat * rho)
+        af = delta_h - beta - lf_hat * rho
+        ar = -beta + lr_hat * rho
+        fyf = cf * lag_f(af) - ef * lag_f(af ** 3)
+        fyr = cr * lag_r(ar) - er * lag_r(ar ** 3)
         c, sn = np.cos(delta), np.sin(delta)
         mx = (0.5 * p.tf * (fx[:, 1] - fx[:, 0]) * c + 0.5 * p.tr * (fx[:, 3] - fx[:, 2])
               + lf_hat * (fx[:, 0] + fx[:, 1]) * sn)
