@@ -19,8 +19,9 @@ The 7 x 6 regressor W(delta) is :func:`regressor`. The update is :mod:`contactpa
 **P(0) and the 7th unknown.** The seed prints a 7 x 7 P(0) = 1000 diag(5, 5, 5, 5, 5e4, 5e4, 1e4)
 but W has six columns. Default: the six published entries and six unknowns; ``fres=True`` adds
 F_res with the seventh published entry (1e7). Decided with numbers on the bench (clean runs,
-e_max % Fx / axle Fy, 6 vs 7 unknowns): step-steer 0.66/2.42 vs 0.67/2.48, brake-lane-change
-2.80/2.41 vs 3.15/2.85, mu-split 28.6/4.34 vs 32.1/4.29. With F_res the a_x row is absorbed, so
+e_max % Fx / axle Fy, 6 vs 7 unknowns; re-measured in session 2 on the current bench):
+step-steer 0.66/2.42 vs 0.67/2.48, brake-lane-change 2.37/1.97 vs 2.78/2.26, mu-split
+2.51/2.48 vs 3.19/2.60. With F_res the a_x row is absorbed, so
 the drag no longer leaks into Fy_f through the ``-sin(delta)/m`` entry, but Fx is fixed by the
 much heavier wheel rows anyway, and the 1e7 entry raises ||P||_F, lowering the forgetting rate
 (more lag). F_res is worth it only where an unmodelled longitudinal force is large (grade).
@@ -33,34 +34,63 @@ times the AR(1) factor (1 + rho)/(1 - rho) of its lag-1 autocorrelation rho (cli
 residuals of filtered sensors are coloured, and without it the sd came out 5-10 times below the
 bench's actual errors. It contains tracking lag and model error only as far as they show in the
 residuals: an approximate 1-sigma, not a guarantee (calibration numbers in the report).
+**The _sd columns are the noise-driven part only**: a bias from wrong parameters (or any model
+error that the a-priori residuals do not show) is not in them. Measured sd/RMS error after
+0.7 s (est_fx_fl, est_fy_front, est_fy_rear): with the paper's noise and correct parameters
+0.85-3.1; with m +10 %, Iz +7 %, Lf +7 % and no noise 1.2-4.6 (Fx), 0.49-1.6 (front Fy) but
+0.08-0.36 (rear Fy: the bias is 3-12 times the sd); with both 0.22-0.53 on rear Fy.
+
+**Per-wheel lateral forces** (est_fy_<w>) are the axle force split in the ratio of the
+estimated loads; the tyres' load sensitivity (and on mu-split the different friction of the
+two sides) make the true split differ: e_max 9.1/9.5/16.9 % on the clean step-steer,
+brake-lane-change and mu-split runs, against 2.4/2.0/2.5 % on the axle forces (test
+``test_wheel_lateral_forces_against_bench_truth``). est_fz_<w>: e_max 1.2-1.7 % clean,
+1.9-2.2 % with the paper's noise.
+
+**Fx at a drive-torque step.** Where the drive torque steps (the bench's identification
+preamble hands over to the manoeuvre at t = 4 s, 85 -> 0 N m at once) the true Fx swings by
+~350 N in 25 ms (wheel/tyre longitudinal mode), beyond the estimator's bandwidth (50 Hz
+filter, 4.5 ms delay, plus the RLS time constant of ~5 ms): errors of 128 N (brake-lane-change)
+and 153 N (mu-split) for ~20 ms, e_max 6.0 % and 13.5 % on those runs with correct
+parameters. Not the raw-torque vs filtered-omega_dot misalignment: passing the torques
+through the same filter as the wheel speeds (tried) gives 130 / 143 N at a fixed 50 Hz wheel
+cut-off and 16.5 / 31.1 % e_max with the automatic cut-off (torques at 2 Hz for the first
+0.5 s), and worse clean targets (brake-lane-change Fx 2.37 -> 3.52 %, mu-split 2.51 -> 4.08 %);
+the 50 Hz filter alone applied to the true Fx already errs by 73 / 80 N there. Not adopted.
 
 **Invalid samples.** A non-finite value in any used channel: the filters hold that channel's last
 valid value, the RLS update is skipped (estimates held), and ``est_forces_valid`` is False for that
 row. The output never contains NaN.
 
 **Variable vs fixed forgetting (issue 4 §3), measured.** On the three bench manoeuvres, each
-clean, with the paper's noise and with m +10 %, Iz +7 %, Lf +7 % (nine cases; sweep
-:func:`contactpatch.evaluate.forces.forgetting_sweep`, per-sample factors 0.1 ... 0.9999, tests
-``test_vef_*sweep*`` / ``*never_varies*``):
+clean, with the paper's noise and with m +10 %, Iz +7 %, Lf +7 % (nine cases, 18 (case, force)
+pairs Fx / axle Fy; sweep :func:`contactpatch.evaluate.forces.forgetting_sweep`, per-sample
+factors 0.1 ... 0.9999; tests ``test_vef_*``, ``test_memoryless_ls_*``). The force table of
+``contactpatch evaluate`` shows the fixed 0.99 and memoryless-LS baselines beside VEF on the
+same data (:func:`contactpatch.evaluate.forces.baseline_metrics`).
 
 * The variable rate never varies. W(delta) has full rank at every sample and depends on the steer
   angle only (not on speed, slip or the ABS/VDC brake steps of mu-split), so the bounded-gain law
   settles within milliseconds and stays at lambda_eq = 192 1/s (177 1/s with the parameter error;
   spread <= 2e-4 of it), i.e. a per-sample factor of 0.825 at 1 kHz. Fixed forgetting at that rate
   gives the same NRMSE to 1e-4 relative: here VEF *is* fixed forgetting at lambda_eq.
-* Against the MATLAB-typical factor 0.99 (lambda = 10 1/s) VEF wins on every case (tests
-  ``test_vef_beats_matlab_like_*``), and on the mean regret over the nine cases (NRMSE over the
-  best fixed factor chosen per case in hindsight) it beats every factor >= 0.85: that is the rate,
-  not its variability.
-* With one setting VEF is within 11 % of the best fixed factor in hindsight on axle Fy in every
-  case and within 6 % on Fx under noise, but up to 4x on Fx in the clean runs (mu-split: NRMSE
-  0.56 % vs 0.14 %), where lag is the only error and the fastest forgetting wins. So VEF does NOT
-  beat every single fixed factor used for all nine: a slightly faster fixed factor beats it on
-  all four aggregate figures (worst and mean regret, Fx and Fy), f = 0.8 with 3.48 / 1.05 worst
-  and 1.46 / 1.02 mean against the VEF default's 4.07 / 1.10 and 1.59 / 1.03; f = 0.3-0.4
-  (lambda ~ 1000 1/s, close to the memoryless LS) has the lowest worst Fx regret, 1.09 (Fy 1.12).
-  The best factor per manoeuvre (mean regret over its three cases): step-steer 0.4,
-  brake-lane-change 0.1, mu-split 0.2. The defaults were not retuned on this finding.
+* Against the MATLAB-typical factor 0.99 (lambda = 10 1/s) VEF has the lower NRMSE on 17 of the
+  18 pairs, NOT on all: step steer with the parameter error, axle Fy, 0.99 gives 11.77 % against
+  VEF 12.27 % (the wrong parameters' bias dominates; slow forgetting averages it). On e_max VEF
+  wins all 18. On the mean regret over the nine cases (NRMSE over the best fixed factor chosen
+  per case in hindsight) VEF beats every fixed factor >= 0.85: that is its rate, not its
+  variability.
+* The best fixed factors are fast: 0.1-0.4 per sample (lambda 900-2300 1/s) have the lowest
+  worst-case Fx regret (1.09, Fy 1.12-1.13) against VEF's 4.07 (Fy 1.10); f = 0.7-0.8 beats VEF
+  on all four aggregate figures (0.8: worst 3.48 / 1.05, mean 1.46 / 1.02 against 4.07 / 1.10,
+  1.59 / 1.03). VEF is up to 4x the best factor on clean Fx (mu-split NRMSE 0.56 % vs 0.14 %),
+  where lag is the only error.
+* The memoryless per-sample LS (the f -> 0 limit) beats VEF on 8 of the 18 pairs by NRMSE
+  (11 of 18 by e_max), including every clean Fx case (0.10/0.27/0.14 % vs 0.18/0.44/0.56 %),
+  and is never worse than VEF by more than 12 % (brake-lane-change with noise, axle Fy 4.86 %
+  vs 4.34 %). On this bench the seven rows determine the six unknowns at every sample, so the
+  memory of RLS buys noise averaging only.
+* The defaults were not retuned on this finding.
 
 **Speed.** The default problem (six unknowns, RLS) runs :func:`_forces_run6`, a specialisation of
 the generic reference kernel :func:`_forces_run` that gives the same numbers bitwise (tested);
@@ -698,7 +728,8 @@ class ForceEstimate:
 
     fx (N, 4) [N] ISO-W wheel frame, traction +; fy_axle (N, 2) [N] front, rear axle sums of
     wheel-frame lateral forces, left +; fy (N, 4) [N] axle force split by estimated Fz; fz (N, 4)
-    [N] quasi-static loads; fres (N,) [N] or None; *_sd: approximate 1-sigma [N];
+    [N] quasi-static loads; fres (N,) [N] or None; *_sd: approximate 1-sigma [N] of the
+    noise-driven part only (a bias from wrong parameters or model error is not in it);
     lam (N,) forgetting rate [1/s]; valid (N,) False where the update was skipped.
     """
 

@@ -353,7 +353,9 @@ def _wheel_figure(df, used, stem: str, unit: str, caption: str, per_rev: bool) -
 def _fx_section(df, used, per_rev):
     fig = _wheel_figure(df, used, "fx", "N",
                         "Longitudinal force per wheel [N], ISO-W wheel frame, positive traction: "
-                        "estimate against truth (top) and error est − true (bottom).", per_rev)
+                        "estimate against truth (top) and error est − true (bottom); the ±2σ "
+                        "band is the noise-driven part only (not parameter or model error).",
+                        per_rev)
     return [fig] if fig else []
 
 
@@ -373,7 +375,8 @@ def _fy_section(df, used, per_rev):
         fig = _grid_figure(axle, used, pairs, "N",
                            "Axle lateral force [N], sum of the wheel-frame forces, positive to "
                            "the left: estimate against the sum of the wheel truths (top), "
-                           "error (bottom).", per_rev)
+                           "error (bottom); the ±2σ band is the noise-driven part only "
+                           "(not parameter or model error).", per_rev)
         if fig:
             figs.append(fig)
     fig = _wheel_figure(df, used, "fy", "N",
