@@ -9,6 +9,10 @@ Per channel, after a settling time (default 0.2 s from the first sample):
 Axle lateral forces (``est_fy_front``, ``est_fy_rear``) compare with the sums of the wheel
 truths ``true_fy_fl + true_fy_fr`` and ``true_fy_rl + true_fy_rr`` (wheel frames, N).
 Published beside: 3.5 % (Fx) and 14 % (Fy), maximum errors under m +10 %, Iz +7 %, Lf +7 % [K].
+The table also scores the issue 4 §3 baselines on the same data when the file carries the
+sensor channels and the believed parameters (:func:`baseline_metrics`): fixed forgetting at
+0.99 per sample and the memoryless per-sample least squares, columns ``fixed 0.99 e_max %``,
+``fixed 0.99 NRMSE %``, ``LS e_max %``, ``LS NRMSE %`` (the est_ columns are not changed).
 """
 
 from __future__ import annotations
