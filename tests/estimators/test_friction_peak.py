@@ -201,27 +201,91 @@ def test_bad_samples_raise_input_error():
         fp.PeakOptions(method="nope")
 
 
-def test_short_braking_event_gives_a_flagged_empty_estimate():
-    """A 40 ms brake blip (8 samples < min_samples): validity 0, est columns 0.0, no NaN."""
-    from contactpatch.estimators import EstimateOptions
-    from contactpatch.vehicle.params import load_vehicle
-
-    n = 2000
+def _blip_log(n=2000, t_on=1.0, t_off=1.04):
     t = np.arange(n) * 1e-3
     v = np.full(n, 20.0)
-    tb = np.where((t > 1.0) & (t < 1.04), 800.0, 0.0)
+    tb = np.where((t > t_on) & (t < t_off), 800.0, 0.0)
     df = pd.DataFrame({"t": t, "ax": np.zeros(n), "ay": 0.0, "yaw_rate": 0.0,
                        "steer_angle": 0.0, "vx_ref": v})
     for w in ("fl", "fr", "rl", "rr"):
         df[f"omega_{w}"] = v / 0.344
         df[f"brake_torque_{w}"] = tb
         df[f"drive_torque_{w}"] = 0.0
+    return df, v
+
+
+def test_short_braking_event_gives_a_flagged_empty_estimate():
+    """A 40 ms brake blip (8 samples < min_samples): validity 0, est columns the fill 0.0 with
+    sd 1 ("no information", not 0 +- 0), no NaN; evaluate says in one line why there is no
+    friction table."""
+    from contactpatch.estimators import EstimateOptions
+    from contactpatch.evaluate import friction as ef
+    from contactpatch.vehicle.params import load_vehicle
+
+    df, v = _blip_log()
     out = fp.run(df, {}, EstimateOptions(vehicle=load_vehicle(), speed_source="measured"))
     assert not out.isna().any().any()
     assert (out["est_friction_valid_fl"] == 0).all()
     assert (out["est_slip_peak_fl"] == fp.FILL).all()
+    assert (out["est_slip_peak_fl_sd"] == fp.FILL_SD).all() and fp.FILL_SD == 1.0
+    assert (out["est_mu_peak_rr_sd"] == fp.FILL_SD).all()
     res = fp.identify_log(df, load_vehicle(), v)
     assert res.events and all(e.track is None for e in res.events)
+    for w in ("fl", "fr", "rl", "rr"):
+        df[f"true_slip_peak_{w}"] = 0.1
+    tables = ef.evaluate(df, {})
+    assert len(tables) == 1 and tables[0].data.empty, tables
+    note = " ".join(tables[0].notes)
+    assert "too short" in note and "min_samples = 20" in note, note
+
+
+def test_no_peak_gives_a_flagged_lower_bound_not_the_mu_at_slip_one():
+    """Samples still on the linear part (mu = 2 lam up to lam = 0.12: the peak is not in
+    sight): every method flags the estimate (4 no peak, or 5 implausible for the rational LP,
+    whose extrapolated peak is above the gate), lambda*_hat = the largest slip seen (a lower
+    bound), mu*_hat inside the observed mu range (METHODS §E's mu(1) convention extrapolates:
+    4.4 .. 12 on bench logs), sd 1 ("no information")."""
+    lam = np.linspace(0.002, 0.12, 90)
+    mu = 2.0 * lam
+    for m in fp.METHODS:
+        tr = fp.identify(lam, mu, fp.PeakOptions(method=m))
+        assert tr.status[-1] in (4, 5), (m, tr.status[-1], tr.lam_star[-1])
+        assert tr.lam_star[-1] == lam.max(), (m, tr.lam_star[-1])
+        assert mu.min() <= tr.mu_star[-1] <= mu.max(), (m, tr.mu_star[-1], mu.max())
+        assert tr.lam_star_sd[-1] == 1.0 and tr.mu_star_sd[-1] == 1.0, m
+
+
+def test_implausible_mu_star_is_flagged_and_replaced_by_the_lower_bound():
+    """The rational LP on samples of the linear part (mu = 2 lam up to 0.12) puts its peak
+    inside (0, 1) but with mu* above 3 x the largest sample (or above 2): it fails the gate,
+    status 5, and the output is the lower bound within the data, sd 1."""
+    lam = np.linspace(0.002, 0.12, 60)
+    mu = 2.0 * lam
+    tr = fp.identify(lam, mu, fp.PeakOptions(method="rls_rational"))
+    assert tr.status[-1] == 5, (tr.status[-1], tr.mu_star[-1], mu.max())
+    assert tr.mu_star[-1] <= mu.max() and tr.lam_star[-1] == lam.max(), tr.mu_star[-1]
+    assert tr.mu_star_sd[-1] == 1.0
+
+
+def test_a_hold_keeps_the_no_peak_status_of_the_event_it_holds():
+    """After an event that ended 'no peak' the held rows show 4, not 3 ('held' = a valid
+    estimate); the valid hold of an earlier event is not resurrected."""
+    from contactpatch.estimators.friction_samples import FrictionSamples
+
+    lam = np.linspace(0.002, 0.12, 30)
+    tr_np = fp.identify(lam, 2.0 * lam)
+    lam2, mu2 = curve_samples("asphalt_dry", 0.9, n=30)
+    tr_ok = fp.identify(lam2, mu2)
+    assert tr_np.status[-1] == 4 and tr_ok.status[-1] == 2
+    nd = 100
+    z = np.zeros((nd, 4))
+    s = FrictionSamples(np.arange(nd) * 0.005, np.arange(nd), z, z, z, ())
+    evs = (fp.EventResult(0, 10, 40, 0.05, 0, "abs", tr_ok),
+           fp.EventResult(0, 50, 80, 0.25, 0, "abs", tr_np))
+    return_cols = fp.to_columns(fp.FrictionPeakResult(s, evs, fp.PeakOptions()), nd)
+    flag = return_cols["est_friction_valid_fl"].to_numpy()
+    assert (flag[40:50] == 3).all() and (flag[80:] == 4).all(), flag[35:90]
+    assert (return_cols["est_slip_peak_fl_sd"].to_numpy()[80:] == 1.0).all()
 
 
 # --------------------------------------------------------------------------------------------

@@ -6,13 +6,21 @@ object on one sample at a time, so both give the same numbers to the last bit.
 
 State (allocated by :func:`new_state`): ``th`` (G, 3) parameters, ``pm`` (G, 3, 3) covariance
 (RLS form, i.e. (sum phi phi^T)^-1), ``cost`` (G,) exponentially weighted a-posteriori
-squared-error sum, ``buf`` (n_init, 2) the first samples (for the ML fit), ``misc`` [count,
-sigma2 accumulator], ``acc`` (G, 3) per filter of the offset bank: the last a-posteriori
-residual, the sum of products of consecutive a-posteriori residuals and the sum of their
-squares (their lag-1 autocorrelation inflates the sd, see :func:`_bank_offset_output`).
+squared-error sum, ``buf`` (n_init, 2) the first samples (for the ML fit), ``misc`` (8,):
+[0] sample count, [5] largest slip seen, [6] largest and [7] smallest friction sample seen
+(the plausibility gate; [1:5] unused), ``acc`` (G, 3) per filter of the offset bank: the last
+a-posteriori residual, the sum of products of consecutive a-posteriori residuals and the sum of
+their squares (their lag-1 autocorrelation inflates the sd, see :func:`_bank_offset_output`).
 
 Outputs per sample: lam*, mu*, sd(lam*), sd(mu*), status (1 initialising, 2 valid, 4 no peak:
-the fitted curve is monotone on [0, 1], lam* = 1 and mu* = mu(1) by the convention of METHODS §E).
+the fitted curve has no peak inside (0, 1); 5 implausible: mu* outside the plausibility gate
+[mu_seen / PLAUSIBLE, min(PLAUSIBLE * mu_seen, MU_PLAUSIBLE_MAX)], mu_seen the largest
+friction sample of the event).
+A no-peak or implausible fit never outputs its extrapolation (METHODS §E's lam* = 1,
+mu* = mu(1) gave mu* = 4.4 .. 12 on bench logs): it outputs a flagged lower bound, lam* = the
+largest slip seen and mu* = the fitted curve there clipped to the observed friction range, with
+sd = 1 ("no information"). The gate also replaces an implausible running value while
+initialising (status stays 1).
 """
 
 from __future__ import annotations
@@ -31,12 +39,20 @@ LAM_MAX = 1.0
 TH_LO = np.array([0.02, 3.0, 0.0])
 TH_HI = np.array([2.0, 400.0, 1.0])
 RML_PRIOR_SD = np.array([0.3, 10.0, 0.3])
+PLAUSIBLE = 3.0
+"""Plausibility gate factor on mu* against the largest friction sample seen [-] (an exact
+Burckhardt fit on cobblestone, lambda* = 0.4, has mu* = 2.0 mu_seen at sample 21)."""
+MU_PLAUSIBLE_MAX = 2.0
+"""Largest plausible tyre-road mu* [-] (the th1 bound of RML+ML)."""
+NO_INFO_SD = 1.0
+"""sd [-] that says "no information" (lambda*, mu* live in (0, 1) and [0, ~2])."""
+MISC = 8
 
 
 def new_state(n_grid: int, n_init: int):
     """Fresh state arrays of one event (see the module docstring)."""
     return (np.zeros((n_grid, 3)), np.zeros((n_grid, 3, 3)), np.zeros(n_grid),
-            np.zeros((max(n_init, 1), 2)), np.zeros(3), np.zeros((n_grid, 3)))
+            np.zeros((max(n_init, 1), 2)), np.zeros(MISC), np.zeros((n_grid, 3)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -362,6 +378,24 @@ def _lm_fit(lam, mu, grid, iters):
 
 
 @njit(cache=True, error_model="numpy")
+def _fitted_mu(method, grid, th, cost, lk):
+    """mu of the method's current best fitted curve at slip lk."""
+    if method == RATIONAL:
+        den = th[0, 0] + th[0, 1] * lk + th[0, 2] * lk * lk
+        return lk / den if den > 0.0 else 0.0
+    if method == RML_ML:
+        return th[0, 0] * (1.0 - math.exp(-th[0, 1] * lk)) - th[0, 2] * lk
+    best = 0
+    for i in range(1, grid.shape[0]):
+        if cost[i] < cost[best]:
+            best = i
+    ex = math.exp(-grid[best] * lk)
+    if method == BANK:
+        return th[best, 0] * (1.0 - ex) - th[best, 1] * lk
+    return th[best, 0] + th[best, 1] * ex - th[best, 2] * lk
+
+
+@njit(cache=True, error_model="numpy")
 def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, acc, lam, mu,
             out):
     """Advance one event's state over samples lam, mu (m,); write out (m, 5).
@@ -395,8 +429,14 @@ def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, ac
                 th[0, 0] = 0.03
                 th[0, 1] = 0.5
                 th[0, 2] = 1.0
+            misc[5] = lk
+            misc[6] = mk
+            misc[7] = mk
         k += 1.0
         misc[0] = k
+        misc[5] = max(misc[5], lk)
+        misc[6] = max(misc[6], mk)
+        misc[7] = min(misc[7], mk)
         if k <= buf.shape[0]:
             buf[int(k) - 1, 0] = lk
             buf[int(k) - 1, 1] = mk
@@ -418,7 +458,8 @@ def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, ac
             lo, mo, sl, sm = _rational_output(th, pm, cost, k)
         else:
             if k < n_init:
-                lo, mo, sl, sm = 0.0, 0.0, 0.0, 0.0
+                # no estimate yet: the fill 0 with the "no information" sd
+                lo, mo, sl, sm = 0.0, 0.0, NO_INFO_SD, NO_INFO_SD
             elif k == n_init:
                 # ML initialisation: batch LM on the first n_init samples
                 t_ml, c_ml = _lm_fit(buf[:n_init, 0].copy(), buf[:n_init, 1].copy(), grid, 50)
@@ -455,8 +496,21 @@ def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, ac
                 lo, mo = _burckhardt_peak(th[0, 0], th[0, 1], th[0, 2])
                 sig2 = cost[0] / max(k - 3.0, 1.0)
                 sl, sm = _burckhardt_sd(th[0, 0], th[0, 1], th[0, 2], lo, pm[0] * sig2, True)
-        if status == 2.0 and lo >= LAM_MAX:
-            status = 4.0  # the fitted curve has no peak on [0, LAM_MAX]
+        has_value = method != RML_ML or k >= n_init
+        if has_value:
+            no_peak = not (0.0 < lo < LAM_MAX)
+            mu_seen = misc[6]
+            hi = min(PLAUSIBLE * mu_seen, MU_PLAUSIBLE_MAX)
+            implausible = not (mu_seen / PLAUSIBLE <= mo <= hi)
+            if no_peak or implausible:
+                # flagged lower bound: the largest slip seen, the fitted curve there within the
+                # observed friction range; no information on the peak itself
+                lo = misc[5]
+                mo = min(max(_fitted_mu(method, grid, th, cost, lo), misc[7]), misc[6])
+                sl = NO_INFO_SD
+                sm = NO_INFO_SD
+                if status == 2.0:
+                    status = 4.0 if no_peak else 5.0
         out[s, 0] = lo
         out[s, 1] = mo
         out[s, 2] = sl

@@ -37,17 +37,28 @@ parameter covariance scaled by the residual variance; for ``"rls"`` plus the spr
 mu* over the bank filters whose cost lies within one residual variance of the best -- the
 1-sigma likelihood-ratio set of th2, which the fixed-th2 covariance ignores -- with the
 variance inflated by (1 + r)/(1 - r) for a lag-1 residual autocorrelation r; capped at 1) and a
-status: 1 = initialising (the first
-``n_init`` samples, not scored; RML+ML has no estimate yet and gives the fill 0), 2 = valid,
-4 = no peak (the fitted curve rises monotonically on [0, 1]: lambda* = 1 and mu* = mu(1) by the
-convention of METHODS §E, sd = 1; the data do not locate the peak).
+status: 1 = initialising (the first ``n_init`` samples, not scored; RML+ML has no estimate yet
+and gives the fill 0 with sd 1), 2 = valid, 4 = no peak (the fitted curve has no peak inside
+(0, 1): the data do not locate it), 5 = implausible (mu* outside the plausibility gate
+[mu_seen/3, min(3 mu_seen, 2)], mu_seen the largest friction sample of the event; e.g. RML+ML's
+mu* = 1.09 on snow, true 0.19). A no-peak or implausible estimate does not output its
+extrapolation (METHODS §E's convention lam* = 1, mu* = mu(1) gave mu* = 4.4 on the MF tyre with
+paper noise, 5.8 noise-free, 12 during an event): it outputs a flagged *lower bound*, lam* =
+the largest slip seen in the event (the peak was not passed) and mu* = the fitted curve there,
+clipped to the observed friction range, with sd = 1 ("no information" about the peak). The
+choice over "hold the previous valid value": within one event there is often none, and the
+lower bound is what the data do say.
 
 Log-level output (:func:`run`), per wheel, on the input's rows (held between 200 Hz samples):
 ``est_slip_peak_<w>``, ``est_mu_peak_<w>`` with ``_sd`` and ``est_friction_valid_<w>``:
 0 = no estimate (before the first braking event, or an event shorter than ``min_samples``:
-flagged, empty; the est columns then hold the fill 0.0), 1 = initialising, 2 = valid (updated in
-the current event), 3 = held (the final estimate of the last completed event), 4 = no peak found
-in the current event (see above). Est columns never contain NaN.
+flagged, empty: the est columns hold the fill 0.0 and the sd columns ``FILL_SD`` = 1, "no
+information" -- never 0 +- 0, which would claim certainty; DESIGN.md: estimators never emit
+NaN, they flag), 1 = initialising, 2 = valid (updated in the current event), 3 = held (the
+final estimate of the last completed event, which was valid), 4 = no peak / 5 = implausible in
+the current event, or held from a completed event that ended so (a hold keeps the status of
+what it holds; a valid estimate of an earlier event is not resurrected). Est columns never
+contain NaN.
 """
 
 from __future__ import annotations
@@ -74,6 +85,13 @@ METHODS = {"rls": _k.BANK_OFFSET, "rls_burckhardt": _k.BANK, "rls_rational": _k.
 
 FILL = 0.0
 """Value of the est columns where there is no estimate (validity flag 0)."""
+
+FILL_SD = _k.NO_INFO_SD
+"""sd of the est columns where there is no estimate (flag 0): 1, "no information"."""
+
+STATUS = {0: "no estimate", 1: "initialising", 2: "valid", 3: "held", 4: "no peak",
+          5: "implausible"}
+"""Meaning of the ``est_friction_valid_<w>`` codes (module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -113,7 +131,8 @@ class PeakTrack:
     """Running estimates over one braking event, one entry per sample.
 
     lam_star: lambda* [-] (braking slip, positive); mu_star: mu* [-]; lam_star_sd, mu_star_sd:
-    standard deviations [-]; status: 1 initialising, 2 valid, 4 no peak (module docstring).
+    standard deviations [-]; status: 1 initialising, 2 valid, 4 no peak, 5 implausible (module
+    docstring; 4 and 5 carry a flagged lower bound with sd 1).
     """
 
     lam_star: np.ndarray
@@ -274,40 +293,48 @@ def to_columns(result: FrictionPeakResult, n_rows: int) -> pd.DataFrame:
     """est_slip_peak_<w>, est_mu_peak_<w> (+ _sd) and est_friction_valid_<w> on the log's rows."""
     s = result.samples
     nd = len(s.t)
-    vals = np.zeros((nd, 4, 4))
+    vals = np.empty((nd, 4, 4))
+    vals[:, :, :2] = FILL
+    vals[:, :, 2:] = FILL_SD
     flag = np.zeros((nd, 4), dtype=np.int8)
     for w in range(4):
         last = None
+        last_flag = 3
         evs = sorted((e for e in result.events if e.wheel == w), key=lambda e: e.start)
         pos = 0
         for e in evs:
             if last is not None:
                 vals[pos:e.start, w] = last
-                flag[pos:e.start, w] = 3
+                flag[pos:e.start, w] = last_flag
             if e.track is not None:
                 tr = e.track
                 vals[e.start:e.stop, w] = np.column_stack(
                     [tr.lam_star, tr.mu_star, tr.lam_star_sd, tr.mu_star_sd])
                 flag[e.start:e.stop, w] = tr.status
                 last = vals[e.stop - 1, w].copy()
+                # a hold keeps the final status of what it holds unless that was valid
+                fin = int(tr.status[-1])
+                last_flag = 3 if fin == 2 else fin
             elif last is not None:
                 vals[e.start:e.stop, w] = last
-                flag[e.start:e.stop, w] = 3
+                flag[e.start:e.stop, w] = last_flag
             pos = e.stop
         if last is not None:
             vals[pos:, w] = last
-            flag[pos:, w] = 3
+            flag[pos:, w] = last_flag
     # hold each 200 Hz value on the input rows from its sample until the next one
     rows = np.searchsorted(s.index, np.arange(n_rows), side="right") - 1
     before = rows < 0
     rows = np.clip(rows, 0, max(nd - 1, 0))
-    held = vals[rows] if nd else np.zeros((n_rows, 4, 4))
-    held[before] = FILL
+    held = vals[rows] if nd else np.empty((n_rows, 4, 4))
+    held[before, :, :2] = FILL
+    held[before, :, 2:] = FILL_SD
     hflag = flag[rows] if nd else np.zeros((n_rows, 4), dtype=np.int8)
     hflag[before] = 0
     if s.row_valid is not None and len(s.row_valid) == n_rows:
-        # a row with a missing input updates nothing: it shows the held value as held
-        gap = ~s.row_valid & (hflag > 0)
+        # a row with a missing input updates nothing: it shows the held value as held (a
+        # no-peak/implausible value keeps its flag)
+        gap = ~s.row_valid & ((hflag == 1) | (hflag == 2))
         hflag[gap] = 3
     names = [f"est_{stem}_{w}{sd}" for w in WHEELS
              for stem, sd in (("slip_peak", ""), ("mu_peak", ""), ("slip_peak", "_sd"),

@@ -35,7 +35,12 @@ import pandas as pd
 from numba import njit
 
 from contactpatch.conventions import WHEELS
-from contactpatch.estimators.friction_peak import PeakOptions, identify_log, options_for_log
+from contactpatch.estimators.friction_peak import (
+    STATUS,
+    PeakOptions,
+    identify_log,
+    options_for_log,
+)
 from contactpatch.evaluate.tables import MetricTable
 from contactpatch.vehicle.params import VehicleParams, load_vehicle
 
@@ -134,7 +139,7 @@ def event_rows(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray, meth
             "%lambda_ACT": _pct(lam_act, true_act) if k_act > 0 else math.nan,
             "true mu*": true_mu, "mu*_hat": float(tr.mu_star[-1]),
             "mu %": _pct(tr.mu_star[-1], true_mu), "end": ev.reason,
-            "status": {1: "initialising", 2: "valid", 4: "no peak"}.get(int(tr.status[-1]), "?"),
+            "status": STATUS.get(int(tr.status[-1]), "?"),
         })
     return rows
 
@@ -176,13 +181,30 @@ def evaluate(df: pd.DataFrame, meta: dict) -> list[MetricTable]:
         return []
     data = friction_table(df, meta)
     if data.empty:
-        return []
+        return [MetricTable(title="Friction peak lambda*/mu*: no table", data=pd.DataFrame(),
+                            kind="friction", notes=(_why_no_table(df, meta),))]
     return [MetricTable(
         title="Friction peak lambda*/mu* per braking event (Savaresi & Tanelli Tables 8.4/8.5 "
               "format)",
         data=data, kind="friction",
         notes=("lambda % and %lambda_ACT = 100 (lambda*_hat - lambda*)/lambda* at the last "
                "sample and at the ABS-activation sample; Ts = 5 ms.", *PUBLISHED))]
+
+
+def _why_no_table(df: pd.DataFrame, meta: dict) -> str:
+    """One line: why a log with friction truth gives no friction table."""
+    opt = options_for_log(meta)
+    col = "vx_ref" if "vx_ref" in df else "true_vx"
+    if col not in df:
+        return "no friction table: the log has no measured speed (vx_ref or true_vx)."
+    res = identify_log(df, vehicle_from_meta(meta), df[col].to_numpy(float), opt)
+    if not res.events:
+        return "no friction table: no braking event was detected on any wheel."
+    longest = max(e.n for e in res.events)
+    return (f"no friction table: every braking event is too short to estimate "
+            f"({len(res.events)} event(s), longest {longest} samples < min_samples = "
+            f"{opt.min_samples} at {opt.samples.rate_hz:g} Hz); the estimates are flagged "
+            "empty (est_friction_valid 0, value 0, sd 1).")
 
 
 def friction_study(surfaces=("asphalt_dry", "asphalt_wet", "cobblestone_dry", "snow"),
