@@ -21,11 +21,13 @@ Prints wall times (best of ``--repeat``), real-time factors (simulated s / wall 
 and the load average. Targets (issue 3): >= 500x real time single run on one core; >= 50x
 faster than commonroad MB at the same step.
 
-Measured 2026-12-13 (AMD EPYC Zen 1 at 2.0 GHz, 2 cores shared with other jobs, load 2-3):
-kernel 8.0 -> ~4.5 us per step (125x -> ~220x real time), simulate() ~100x -> ~160x;
-commonroad MB / kernel ~70x -> ~120x. The 500x single-run target is not met on this machine:
-the 16 combined-slip MF evaluations of an RK4 step alone take ~2 us (see the report in the
-commit log and --profile).
+Measured 2026-12-13 (AMD EPYC Zen 1 at 2.0 GHz, 2 cores shared with other jobs, load 2.3-2.5;
+before = the previous commit, load 0.2-0.6): kernel 7.95 -> 4.2 us per RK4 step (79 -> 42 ms
+per 10 s run, 126x -> 238x real time; against the reference workload 6.0 -> 3.2 per mille, so
+1.9x at equal load); simulate() 98 -> 57 ms (102x -> 175x); plant right-hand side 1350 ->
+710 ns per call in a tight loop, of which the 4-wheel MF pass 750 -> 460 ns; commonroad MB /
+kernel 69x -> 129x. The 500x single-run target is not met on this machine: the four 4-wheel
+MF passes of an RK4 step alone take ~1.8 us of the 2 us budget (--profile).
 
     python benchmarks/bench_vehicle.py [--batch 8] [--mb-seconds 0.5] [--profile]
 """
@@ -88,8 +90,8 @@ def contactpatch_runs(batch: int, repeat: int):
         with ThreadPoolExecutor(max_workers=2) as pool:
             list(pool.map(lambda tb: run(x0, T_SIM, RATE, pp, road, ctrl, tb), scenarios))
 
-    return (kernel, full, _best(batch_kernel, 1), _best(batch_full, 1),
-            _best(batch_threads, 1))
+    return (kernel, full, _best(batch_kernel, repeat), _best(batch_full, repeat),
+            _best(batch_threads, repeat))
 
 
 def profile(repeat: int):
@@ -124,17 +126,18 @@ def profile(repeat: int):
     @njit(cache=True)
     def mf_loop(xs, tp, t_lo, t_hi, n):
         buf = np.zeros(w4.N_WORK)
+        fz, kap, tana, v = np.ones(4), np.ones(4), np.ones(4), np.ones(4)
+        mu, fx, fy = np.ones(4), np.ones(4), np.ones(4)
         acc = 0.0
         for k in range(n):
             j = k % xs.shape[0]
             for i in range(4):
-                buf[w4.F_FZ * 4 + i] = 3500.0 + 100.0 * xs[j, md.AYL] * (i - 1.5)
-                buf[w4.F_KAPPA * 4 + i] = xs[j, md.KAPPA + i]
-                buf[w4.F_TAN_ALPHA * 4 + i] = xs[j, md.TANA + i]
-                buf[w4.F_VX * 4 + i] = xs[j, md.VX]
-                buf[w4.F_MU * 4 + i] = 1.0
-            w4.bench4_in_buffer(tp, t_lo, t_hi, buf, 0)
-            acc += buf[w4.F_FX * 4] + buf[w4.F_FY * 4 + 1]
+                fz[i] = 3500.0 + 100.0 * xs[j, md.AYL] * (i - 1.5)
+                kap[i] = xs[j, md.KAPPA + i]
+                tana[i] = xs[j, md.TANA + i]
+                v[i] = xs[j, md.VX]
+            w4.fx_fy_wheels4_bench(tp, t_lo, t_hi, fz, kap, tana, v, mu, buf, fx, fy)
+            acc += fx[0] + fy[1]
         return acc
 
     @njit(cache=True)
@@ -212,8 +215,8 @@ def main() -> None:
         print(f"  plant rhs, stages 2-4                 {rhs_stage * 1e9:8.0f} ns")
         print(f"    of which the 4-wheel MF pass        {mf4 * 1e9:8.0f} ns")
         print(f"  kernel per RK4 step                   {step * 1e9:8.0f} ns")
-        print(f"    controllers, road, recording (rest) "
-              f"{(step - rhs_out - 3 * rhs_stage) * 1e9:8.0f} ns")
+        print(f"  rest: controllers, road, recording, RK4 sums, in-loop cost beyond the tight "
+              f"loops above {(step - rhs_out - 3 * rhs_stage) * 1e9:8.0f} ns")
         print(f"  reference: 40 000 scalar MF calls     {ref * 1e3:8.2f} ms "
               f"(kernel step / reference = {step / ref * 1e3:.3f} per mille)")
     kernel, full, bk, bf, bt = contactpatch_runs(a.batch, a.repeat)

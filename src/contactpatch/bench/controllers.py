@@ -94,7 +94,7 @@ def default_controls() -> np.ndarray:
     return c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _speed_control(c, v_target, vx, integ, h, m, g, f_roll, rw, rho, cda, t_max):
     """(total drive torque [N m], new integrator state [m]) of the PI speed controller.
 
@@ -111,7 +111,7 @@ def _speed_control(c, v_target, vx, integ, h, m, g, f_roll, rw, rho, cda, t_max)
     return t_drive, integ
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _tcs_cap(c, cap, slip_excess, t_drive, h):
     """Allowed total drive torque [N m] after one step of the traction control.
 
@@ -209,7 +209,7 @@ def _abs_step(c, i, t_req, lam, lam_star, a_wheel, v, h, phase, cap, t_act, acti
     return min(t_req, cap[i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _abs_axles(c, u, o, active, t, t_first):
     """Rear select-low and front yaw-moment build-up delay on the ABS outputs (in place).
 

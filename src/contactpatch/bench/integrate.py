@@ -78,7 +78,7 @@ def _wheel_xy(pv):
     return wx, wy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _interp_cursor(x, xp, fp, cur, ic):
     """np.interp(x, xp, fp) for increasing xp, with the bracket search started at the cursor
     ``cur[ic]`` (updated in place): the driver tables are read at increasing times, so the
@@ -114,7 +114,7 @@ def _rhs_road(t, x, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws, dx
     _rhs_full(t, x, u, pv, tp, surf, ws, dx, out, outputs)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _driving_slip_excess(ctrl, x, pv, surf, ws, wx, wy, delta):
     """Largest (omega R - v_wx)/max(v_wx, 1) - C_TCS_SLIP lambda* over the driven wheels [-]."""
     df = ctrl[C_DRIVE_FRONT]
@@ -130,7 +130,7 @@ def _driving_slip_excess(ctrl, x, pv, surf, ws, wx, wy, delta):
     return worst
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, have_prev, req, omega_prev, phase,
             cap, t_act, active, t_first):
     """Brake torques u[U_BRAKE:] from the pedal demand [m/s^2], VDC, then ABS per wheel."""
