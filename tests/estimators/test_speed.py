@@ -31,7 +31,8 @@ def cruise_log(n=3000, v0=20.0, accel=0.3, seed=0, scale=(1.0, 1.0, 1.0, 1.0), n
 
 
 def matrix_kf(df, opt: sp.SpeedOptions, has_ax=True):
-    """Textbook KF with explicit matrices (no gating is triggered on cruise_log)."""
+    """Textbook KF with explicit matrices (no gating is triggered on cruise_log); the
+    measurement is the mean of the four wheels, variance r_meas / 4."""
     dt = 1e-3
     om = df[[f"omega_{w}" for w in ("fl", "fr", "rl", "rr")]].to_numpy()
     ax = df["ax"].to_numpy()
@@ -50,7 +51,7 @@ def matrix_kf(df, opt: sp.SpeedOptions, has_ax=True):
             x = f @ x
             q = np.diag([0.0, opt.q_a * dt])
         p = f @ p @ f.T + q
-        s = h @ p @ h.T + opt.r_meas
+        s = h @ p @ h.T + opt.r_meas / 4
         kg = p @ h.T / s
         x = x + (kg * (z[k] - h @ x)).ravel()
         p = (np.eye(2) - kg @ h) @ p
@@ -93,10 +94,78 @@ def test_radius_calibration_finds_a_one_percent_larger_front_left_tyre():
 
 
 @cache
-def bench(road: str, noise: str, tyre_model: str = "burckhardt"):
+def bench(road: str, noise: str, tyre_model: str = "burckhardt", seed: int = 0):
     from contactpatch.bench.simulate import simulate
 
-    return simulate("straight-braking", road=road, noise=noise, tyre_model=tyre_model, seed=0)
+    return simulate("straight-braking", road=road, noise=noise, tyre_model=tyre_model, seed=seed)
+
+
+ROADS = ("asphalt_dry", "asphalt_wet", "cobblestone_dry", "snow")
+SEEDS = (0, 1, 2, 3)
+
+
+def abs_errors(df, res):
+    """(v_hat - v) and v on the samples with ABS active on all four wheels and v > 3 m/s."""
+    v = df["true_vx"].to_numpy()
+    on = (df[[f"true_abs_active_{w}" for w in ("fl", "fr", "rl", "rr")]].to_numpy() > 0.5)
+    mask = on.all(axis=1) & (v > 3.0)
+    return (res.vx - v)[mask], v[mask], res.vx_sd[mask]
+
+
+@pytest.fixture(scope="module")
+def seed_grid():
+    """{(road, seed): (rms [-], z = error / sd on the ABS samples)} for the default (MF) tyre,
+    paper noise, the 4 issue-5 surfaces x seeds 0-3 (16 bench runs, shared by the tests)."""
+    out = {}
+    for road in ROADS:
+        for seed in SEEDS:
+            df = bench(road, "paper", "mf", seed).table
+            e, v, sd = abs_errors(df, sp.estimate_speed(df, VP))
+            assert e.size > 500, (road, seed, e.size)
+            out[road, seed] = (float(np.sqrt(np.mean((e / v) ** 2))), e / sd)
+    return out
+
+
+def _grid_text(grid):
+    return "; ".join(f"{r} s{s} {100 * grid[r, s][0]:.2f} %" for r in ROADS for s in SEEDS)
+
+
+def test_speed_rms_under_abs_is_bounded_for_every_seed_and_surface(seed_grid):
+    """Issue 5 §1 over noise seeds (not only the lucky seed 0). Under the bench's ABS no wheel
+    comes near free rolling (the fastest wheel stays 7-17 % below v on dry asphalt, 25 % on
+    cobblestone), so the estimate is dead reckoning on ax from the bias and speed learnt in the
+    1.5 s of cruise: its error is one random draw per run (information limit: the slope of
+    1.3 s of two rear wheels at paper noise, PSD 1.4e-4 (m/s)^2 s each, has sd ~0.02 m/s^2).
+    Measured with seeds 0-3: median 0.5 %, max 1.13 % (snow seed 1); seeds 4-7: max 1.65 %.
+    Bounds: median <= 0.75 % and every run <= 1.5 % (the previous tuning, q_b = 2.5e-3 and a
+    7x too small wheel variance, gave 1.89-2.27 % on all four surfaces with seed 3)."""
+    rms = np.array([seed_grid[k][0] for k in seed_grid])
+    assert np.median(rms) <= 0.0075, _grid_text(seed_grid)
+    assert rms.max() <= 0.015, _grid_text(seed_grid)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 5 target <= 1 % is not met on every seed: "
+                   "snow seed 1 1.13 % (seeds 0-3, MF tyre); information-limited, see above")
+def test_speed_rms_under_abs_meets_the_one_percent_target_on_every_seed(seed_grid):
+    """The issue-5 target as stated, per run. Known to fail (strict xfail: it turns red if
+    it starts passing, so the note above gets updated)."""
+    bad = {k: v[0] for k, v in seed_grid.items() if v[0] > 0.01}
+    assert not bad, _grid_text(seed_grid)
+
+
+def test_speed_sd_is_calibrated_under_abs_over_seeds(seed_grid):
+    """est_vx_sd means what it says. Pooled over the 16 runs, z = (v_hat - v) / sd on the ABS
+    samples: RMS(z) in [0.5, 1.5] and >= 80 % within 2 sd. Reason: within one run z is almost
+    one draw (the error is a single bias draw integrated), so the pool is ~16 draws: the RMS
+    of 16 N(0, 1) draws has sd 0.18 (window +-2.8 sd), and the count within 2 sd is
+    binomial(16, 0.954), 3 sd below its mean at 0.80. Measured: RMS(z) 0.94, 100 % within
+    2 sd (seeds 0-7: 1.04, 96 %); the previous tuning: RMS(z) 0.57-0.68 (sd too wide on
+    lucky seeds, and 85 % within 2 sd on seed 3)."""
+    z = np.concatenate([seed_grid[k][1] for k in seed_grid])
+    rms_z = float(np.sqrt(np.mean(z ** 2)))
+    within = float(np.mean(np.abs(z) < 2.0))
+    assert 0.5 <= rms_z <= 1.5, f"RMS(z) {rms_z:.2f}"
+    assert within >= 0.80, f"{100 * within:.1f} % of ABS samples within 2 sd"
 
 
 @pytest.mark.parametrize("tyre", ["burckhardt", "mf"])

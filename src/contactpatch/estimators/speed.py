@@ -95,7 +95,8 @@ class SpeedOptions:
 
     q_v: PSD of the accelerometer error [(m/s^2)^2 s]; q_b: PSD of the bias drift
     [(m/s^3)^2 s]; q_a: PSD of the acceleration random walk without ax [(m/s^3)^2 s];
-    r_meas: wheel-speed measurement variance [(m/s)^2]; r_gate: variance of a gated
+    r_meas: variance of ONE wheel's speed sample [(m/s)^2] (a measurement that averages n
+    wheels has r_meas / n); r_gate: variance of a gated
     measurement [(m/s)^2]; slip_gate [-]; acc_gate [m/s^2]; slip_scale: slip margin below
     v_hat within which a braked wheel still counts (with ax) [-]; brake_on: torque that counts as
     braking/driving [N m];
@@ -105,10 +106,10 @@ class SpeedOptions:
     ABS release overshoots the car while its tyre force relaxes) [-].
     """
 
-    q_v: float = 1.0e-3
-    q_b: float = 2.5e-3
+    q_v: float = 2.5e-4
+    q_b: float = 1.0e-6
     q_a: float = 25.0
-    r_meas: float = 0.01
+    r_meas: float = 0.14
     r_gate: float = 1.0e6
     slip_gate: float = 0.05
     acc_gate: float = 2.0
@@ -283,7 +284,9 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
             if ok[i]:
                 zall += vi[i]
         zall = zall / nok if nok > 0 else 0.0
+        n_used = float(max(nok, 1))
         if braking:
+            n_used = 1.0
             for i in range(4):
                 if ok[i] and (sel < 0 or vi[i] > z):
                     z = vi[i]
@@ -294,12 +297,16 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
                 if ok[i] and geo[5 + i] < 0.5:
                     z += vi[i]
                     cnt += 1.0
-            z = z / cnt if cnt > 0.0 else zall
+            if cnt > 0.0:
+                z = z / cnt
+                n_used = cnt
+            else:
+                z = zall
         else:
             z = zall
         vref = max(abs(v), V_MIN_SLIP)
         slip = (v - z) / vref
-        rv = r_meas
+        rv = r_meas / n_used
         # the slip gate only applies to a braked wheel above walking speed: in traction the
         # reference is free-rolling (or the mean), and a gate on a lagging v_hat would lock
         # the filter out of its own measurements (start from rest, stop)
