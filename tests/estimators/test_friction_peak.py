@@ -110,13 +110,20 @@ def test_ml_initialisation_reaches_scipy_least_squares_cost():
 
 @pytest.mark.parametrize("road", ROADS)
 def test_rls_recovers_lambda_star_exactly_on_a_burckhardt_curve(road):
-    """Noise-free samples up to 0.9 lambda*: |lambda %| < 0.5, |mu %| < 0.2 (grid resolution)."""
+    """Noise-free samples up to 0.9 lambda*: |lambda %| < 0.5, |mu %| < 0.2 (grid resolution).
+    Valid once the slip seen reaches lambda*/3 (the plausibility gate: a running lambda*_hat
+    beyond 3 x the slip seen is flagged 'no peak' even when, as here, it is exact)."""
     s = surface(road)
     lam, mu = curve_samples(road, 0.9)
     tr = fp.identify(lam, mu)
     assert abs(tr.lam_star[-1] / s.slip_peak - 1) < 0.005, (tr.lam_star[-1], s.slip_peak)
     assert abs(tr.mu_star[-1] / s.mu_peak - 1) < 0.002, (tr.mu_star[-1], s.mu_peak)
-    assert np.all(tr.status[:20] == 1) and np.all(tr.status[20:] == 2)
+    assert np.all(tr.status[:20] == 1)
+    # margin 10 %: the running estimate converges to lambda* over the first samples
+    seen3 = 3 * np.maximum.accumulate(lam)[20:]
+    assert np.all(tr.status[20:][seen3 > 1.1 * s.slip_peak] == 2), tr.status
+    assert set(tr.status[20:]) <= {2, 4}, tr.status   # early: 'no peak' (located too far out)
+    assert np.mean(tr.status[20:] == 2) > 0.7, tr.status
 
 
 def test_offset_model_absorbs_a_slip_offset_that_breaks_the_plain_burckhardt_bank():
@@ -241,8 +248,8 @@ def test_short_braking_event_gives_a_flagged_empty_estimate():
 
 def test_no_peak_gives_a_flagged_lower_bound_not_the_mu_at_slip_one():
     """Samples still on the linear part (mu = 2 lam up to lam = 0.12: the peak is not in
-    sight): every method flags the estimate (4 no peak, or 5 implausible for the rational LP,
-    whose extrapolated peak is above the gate), lambda*_hat = the largest slip seen (a lower
+    sight): every method flags the estimate (4 no peak: none in (0, 1) or beyond 3 x the slip
+    seen; 5 would be an implausible mu*), lambda*_hat = the largest slip seen (a lower
     bound), mu*_hat inside the observed mu range (METHODS §E's mu(1) convention extrapolates:
     4.4 .. 12 on bench logs), sd 1 ("no information")."""
     lam = np.linspace(0.002, 0.12, 90)
@@ -256,15 +263,17 @@ def test_no_peak_gives_a_flagged_lower_bound_not_the_mu_at_slip_one():
 
 
 def test_implausible_mu_star_is_flagged_and_replaced_by_the_lower_bound():
-    """The rational LP on samples of the linear part (mu = 2 lam up to 0.12) puts its peak
-    inside (0, 1) but with mu* above 3 x the largest sample (or above 2): it fails the gate,
-    status 5, and the output is the lower bound within the data, sd 1."""
-    lam = np.linspace(0.002, 0.12, 60)
-    mu = 2.0 * lam
-    tr = fp.identify(lam, mu, fp.PeakOptions(method="rls_rational"))
-    assert tr.status[-1] == 5, (tr.status[-1], tr.mu_star[-1], mu.max())
+    """A located peak (lambda* = 0.51 within 3 x the slip seen, 0.2) whose mu* = 3.7 is above
+    the largest plausible tyre-road mu (2): status 5, the output is the lower bound within the
+    data (largest slip seen, mu <= the largest sample), sd 1. (On concave data from the origin
+    the 3 x mu_seen bound cannot fire once lambda* is within 3 x the slip seen; it catches
+    noisy and offset fits.)"""
+    lam = np.linspace(0.002, 0.2, 60)
+    mu = 4.0 * (1 - np.exp(-10 * lam)) - 0.5 * lam
+    tr = fp.identify(lam, mu)
+    assert tr.status[-1] == 5, (tr.status[-1], tr.lam_star[-1], tr.mu_star[-1], mu.max())
     assert tr.mu_star[-1] <= mu.max() and tr.lam_star[-1] == lam.max(), tr.mu_star[-1]
-    assert tr.mu_star_sd[-1] == 1.0
+    assert tr.mu_star_sd[-1] == 1.0 and tr.lam_star_sd[-1] == 1.0
 
 
 def test_a_hold_keeps_the_no_peak_status_of_the_event_it_holds():

@@ -13,7 +13,9 @@ a-posteriori residual, the sum of products of consecutive a-posteriori residuals
 their squares (their lag-1 autocorrelation inflates the sd, see :func:`_bank_offset_output`).
 
 Outputs per sample: lam*, mu*, sd(lam*), sd(mu*), status (1 initialising, 2 valid, 4 no peak:
-the fitted curve has no peak inside (0, 1); 5 implausible: mu* outside the plausibility gate
+the fitted curve has no peak inside (0, 1), or it lies beyond PLAUSIBLE times the largest
+slip seen -- an extrapolation the data do not support (RML+ML put lam* = 0.86, mu* = 1.98 on
+the MF tyre, noise-free, from slips up to 0.12); 5 implausible: mu* outside the plausibility gate
 [mu_seen / PLAUSIBLE, min(PLAUSIBLE * mu_seen, MU_PLAUSIBLE_MAX)], mu_seen the largest
 friction sample of the event).
 A no-peak or implausible fit never outputs its extrapolation (METHODS §E's lam* = 1,
@@ -40,8 +42,10 @@ TH_LO = np.array([0.02, 3.0, 0.0])
 TH_HI = np.array([2.0, 400.0, 1.0])
 RML_PRIOR_SD = np.array([0.3, 10.0, 0.3])
 PLAUSIBLE = 3.0
-"""Plausibility gate factor on mu* against the largest friction sample seen [-] (an exact
-Burckhardt fit on cobblestone, lambda* = 0.4, has mu* = 2.0 mu_seen at sample 21)."""
+"""Plausibility gate factor [-]: mu* against the largest friction sample seen, lambda* against
+the largest slip seen (an exact Burckhardt fit on cobblestone, lambda* = 0.4, has
+mu* = 2.0 mu_seen at sample 21 of a ramp to 0.9 lambda*; the bench's events end at 0.6-0.9
+lambda*)."""
 MU_PLAUSIBLE_MAX = 2.0
 """Largest plausible tyre-road mu* [-] (the th1 bound of RML+ML)."""
 NO_INFO_SD = 1.0
@@ -498,7 +502,7 @@ def process(method, grid, forget, n_init, p0, noise, th, pm, cost, buf, misc, ac
                 sl, sm = _burckhardt_sd(th[0, 0], th[0, 1], th[0, 2], lo, pm[0] * sig2, True)
         has_value = method != RML_ML or k >= n_init
         if has_value:
-            no_peak = not (0.0 < lo < LAM_MAX)
+            no_peak = not (0.0 < lo < min(LAM_MAX, PLAUSIBLE * misc[5]))
             mu_seen = misc[6]
             hi = min(PLAUSIBLE * mu_seen, MU_PLAUSIBLE_MAX)
             implausible = not (mu_seen / PLAUSIBLE <= mo <= hi)

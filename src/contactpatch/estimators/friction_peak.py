@@ -39,15 +39,16 @@ mu* over the bank filters whose cost lies within one residual variance of the be
 variance inflated by (1 + r)/(1 - r) for a lag-1 residual autocorrelation r; capped at 1) and a
 status: 1 = initialising (the first ``n_init`` samples, not scored; RML+ML has no estimate yet
 and gives the fill 0 with sd 1), 2 = valid, 4 = no peak (the fitted curve has no peak inside
-(0, 1): the data do not locate it), 5 = implausible (mu* outside the plausibility gate
-[mu_seen/3, min(3 mu_seen, 2)], mu_seen the largest friction sample of the event; e.g. RML+ML's
-mu* = 1.09 on snow, true 0.19). A no-peak or implausible estimate does not output its
-extrapolation (METHODS §E's convention lam* = 1, mu* = mu(1) gave mu* = 4.4 on the MF tyre with
-paper noise, 5.8 noise-free, 12 during an event): it outputs a flagged *lower bound*, lam* =
-the largest slip seen in the event (the peak was not passed) and mu* = the fitted curve there,
-clipped to the observed friction range, with sd = 1 ("no information" about the peak). The
-choice over "hold the previous valid value": within one event there is often none, and the
-lower bound is what the data do say.
+(0, 1), or its peak lies beyond 3 x the largest slip seen: the data do not locate it; RML+ML
+put lambda* = 0.86 at mu* = 1.98 on the MF tyre from slips up to 0.12), 5 = implausible (mu*
+outside the plausibility gate [mu_seen/3, min(3 mu_seen, 2)], mu_seen the largest friction
+sample of the event; the reviewer's RML+ML mu* = 1.09 on snow, true 0.19, "valid"). A no-peak
+or implausible estimate does not output its extrapolation (METHODS §E's convention lam* = 1,
+mu* = mu(1) gave mu* = 4.4 on the MF tyre with paper noise, 5.8 noise-free, 12 during an
+event): it outputs a flagged *lower bound*, lam* = the largest slip seen in the event (the peak
+was not passed) and mu* = the fitted curve there, clipped to the observed friction range, with
+sd = 1 ("no information" about the peak). The choice over "hold the previous valid value":
+within one event there is often none, and the lower bound is what the data do say.
 
 Log-level output (:func:`run`), per wheel, on the input's rows (held between 200 Hz samples):
 ``est_slip_peak_<w>``, ``est_mu_peak_<w>`` with ``_sd`` and ``est_friction_valid_<w>``:
