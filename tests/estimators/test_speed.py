@@ -136,7 +136,7 @@ def test_speed_rms_under_abs_is_bounded_for_every_seed_and_surface(seed_grid):
     cobblestone), so the estimate is dead reckoning on ax from the bias and speed learnt in the
     1.5 s of cruise: its error is one random draw per run (information limit: the slope of
     1.3 s of two rear wheels at paper noise, PSD 1.4e-4 (m/s)^2 s each, has sd ~0.02 m/s^2).
-    Measured with seeds 0-3: median 0.5 %, max 1.13 % (snow seed 1); seeds 4-7: max 1.65 %.
+    Measured with seeds 0-3: median 0.51 %, max 1.12 % (snow seed 1); seeds 4-7: max 1.67 %.
     Bounds: median <= 0.75 % and every run <= 1.5 % (the previous tuning, q_b = 2.5e-3 and a
     7x too small wheel variance, gave 1.89-2.27 % on all four surfaces with seed 3)."""
     rms = np.array([seed_grid[k][0] for k in seed_grid])
@@ -145,7 +145,7 @@ def test_speed_rms_under_abs_is_bounded_for_every_seed_and_surface(seed_grid):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 5 target <= 1 % is not met on every seed: "
-                   "snow seed 1 1.13 % (seeds 0-3, MF tyre); information-limited, see above")
+                   "snow seed 1 1.12 % (seeds 0-3, MF tyre); information-limited, see above")
 def test_speed_rms_under_abs_meets_the_one_percent_target_on_every_seed(seed_grid):
     """The issue-5 target as stated, per run. Known to fail (strict xfail: it turns red if
     it starts passing, so the note above gets updated)."""
@@ -158,9 +158,9 @@ def test_speed_sd_is_calibrated_under_abs_over_seeds(seed_grid):
     samples: RMS(z) in [0.5, 1.5] and >= 80 % within 2 sd. Reason: within one run z is almost
     one draw (the error is a single bias draw integrated), so the pool is ~16 draws: the RMS
     of 16 N(0, 1) draws has sd 0.18 (window +-2.8 sd), and the count within 2 sd is
-    binomial(16, 0.954), 3 sd below its mean at 0.80. Measured: RMS(z) 0.94, 100 % within
-    2 sd (seeds 0-7: 1.04, 96 %); the previous tuning: RMS(z) 0.57-0.68 (sd too wide on
-    lucky seeds, and 85 % within 2 sd on seed 3)."""
+    binomial(16, 0.954), 3 sd below its mean at 0.80. Measured: RMS(z) 0.85, 100 % within
+    2 sd (seeds 0-7, both tyres: 0.97, 97 %); the previous tuning: RMS(z) 0.57-0.68 (sd too
+    wide on lucky seeds, and 85 % within 2 sd on seed 3)."""
     z = np.concatenate([seed_grid[k][1] for k in seed_grid])
     rms_z = float(np.sqrt(np.mean(z ** 2)))
     within = float(np.mean(np.abs(z) < 2.0))
@@ -171,8 +171,8 @@ def test_speed_sd_is_calibrated_under_abs_over_seeds(seed_grid):
 @pytest.mark.parametrize("tyre", ["burckhardt", "mf"])
 @pytest.mark.parametrize("road", ["asphalt_dry", "snow"])
 def test_speed_rms_error_below_one_percent_under_abs_with_paper_noise(road, tyre):
-    """Issue 5 target: RMS(v_hat - v)/v <= 1 % while ABS modulates every wheel (measured
-    0.25-0.75 %; snow is the long case: 12 s of ABS at 0.19 g)."""
+    """Issue 5 target: RMS(v_hat - v)/v <= 1 % while ABS modulates every wheel, seed 0
+    (measured 0.40-0.59 %; snow is the long case: 6 s of ABS at 0.19 g). Other seeds: below."""
     sim = bench(road, "paper", tyre)
     df = sim.table
     res = sp.estimate_speed(df, VP)
@@ -195,7 +195,8 @@ def test_no_accelerometer_mode_tracks_normal_driving():
 
 def test_no_accelerometer_mode_on_the_bench_start_stop_run():
     """Degraded mode on the bench's accel-brake run (0 -> 80 km/h, 0.3 g to a stop) with paper
-    noise and ax dropped: RMS error < 2 % of v above 3 m/s (measured 1.1 %; 0.7 % with ax)."""
+    noise and ax dropped: RMS error < 2 % of v above 3 m/s (measured 1.05 %; 0.26 % with ax,
+    asserted below)."""
     from contactpatch.bench.simulate import simulate
 
     df = simulate("accel-brake", noise="paper", seed=0).table
@@ -203,6 +204,20 @@ def test_no_accelerometer_mode_on_the_bench_start_stop_run():
     m = v > 3.0
     rel = np.sqrt(np.mean(((sp.estimate_speed(df.drop(columns="ax"), VP).vx - v)[m] / v[m]) ** 2))
     assert rel < 0.02, f"no-ax RMS {100 * rel:.2f} %"
+
+
+def test_start_from_rest_does_not_teach_the_bias():
+    """With ax on the same accel-brake run: the bias is frozen below 3 m/s. On the bench ax
+    reads +2.8 m/s^2 for 0.4 s while the car is still held at the start; learnt as bias it
+    took ~10 s to unlearn (2.8 % RMS above 3 m/s). Measured 0.26 %; bound 0.6 % (the previous
+    defaults gave 0.99 %)."""
+    from contactpatch.bench.simulate import simulate
+
+    df = simulate("accel-brake", noise="paper", seed=0).table
+    v = df["true_vx"].to_numpy()
+    m = v > 3.0
+    rel = np.sqrt(np.mean(((sp.estimate_speed(df, VP).vx - v)[m] / v[m]) ** 2))
+    assert rel < 0.006, f"with-ax RMS {100 * rel:.2f} % on the start-stop run"
 
 
 def tight_circle_log(v=4.0, radius=8.0, n=500, dt=0.02):

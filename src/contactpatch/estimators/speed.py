@@ -29,19 +29,42 @@ is corrected by ONE wheel-speed measurement per sample, built from the four whee
   through the relaxation length). So a braked wheel is used only inside
   the window ``-up_gate <= (v_hat - z)/v_hat <= slip_scale``, by default empty (both 0): while
   braking, v_hat is dead reckoning on ax with the bias learnt before the braking (the bias
-  state is frozen: a slipping wheel must not be explained as accelerometer bias). Measured
-  RMS error under ABS with paper noise on the 4 test surfaces x 2 tyres: 0.16-0.72 %, against
-  0.34-1.10 % with a +0.5 % window and up to 8.9 % with +5 % (benchmarks in the report of
-  issue 5). Without ax neither hard gate is used (a differentiated wheel speed is too noisy
+  state is frozen: a slipping wheel must not be explained as accelerometer bias). The bench's
+  ABS keeps every wheel near its lambda* (the fastest wheel is 7-17 % below v on dry asphalt,
+  25 % on cobblestone, 1.5 % on snow): no wheel is near free rolling, so there is nothing to
+  update from (a +0.3 % or +1 % window moves the mean RMS of 64 runs by 0.01-0.02 %). Without ax
+  neither hard gate is used (a differentiated wheel speed is too noisy
   to gate on, and a slip gate against v_hat locks the filter out for good once v_hat is
   high): the variance of a braked wheel below v_hat grows smoothly as
   ``r_meas*(1 + (slip/0.01)^2)``, so the estimate always comes back to the wheels.
 
-Known limitation: while braking with ax the wheels do not correct v_hat; a drift of the
-integrated ax (a bias change after the braking began, or the r*vy term that the planar
-accelerometer ax = dvx/dt - r vy hides in a braked lane change) persists until the braking
-ends. Measured on the bench: 0.1-0.9 % RMS in straight braking, 1.9 % in the noise-free
-braked lane change.
+Noise model (the defaults; issue 5 §1 over noise seeds). ``r_meas`` is the variance of ONE
+wheel's speed sample; the mean of n wheels gets r_meas / n (the fastest wheel: n = 1). The
+paper noise on omega is white at 1 kHz (band 1680 Hz > fs/2) with sd 5/3 % of the peak
+speed, 0.37 m/s at 80 km/h, before the 50 Hz filter: its PSD is 1.4e-4 (m/s)^2 s per wheel,
+i.e. r = 0.14 at 1 kHz (the sample sd after the filter is only 0.12 m/s, but the estimate
+averages over longer than the filter's memory, where the PSD counts). q_v = 2.5e-4 covers
+the paper ax noise (sd 5/3 % of the peak |ax|, 64 Hz band: PSD <= 2.1e-4 (m/s^2)^2 s up to a
+1 g stop). q_b = 1e-4 (m/s^3)^2 s: a bias (grade) drift of 0.01 m/s^2 per sqrt(s). The bias is
+also frozen below 3 m/s (start from rest, stop): there wheel speeds and standstill effects
+say nothing reliable about it (on the bench's accel-brake run ax reads +2.8 m/s^2 for 0.4 s
+while the car is still held; learning it as bias cost 2.8 % RMS later). The previous
+defaults (r 0.01 for any mean, 7x too small for two wheels, q_v 1e-3, q_b 2.5e-3) let the bias
+chase the wheel noise of the last few tenths of a second before the braking: seed 3 learnt
+-0.059 m/s^2 on a bias-free accelerometer and gave 1.8-2.3 % RMS under ABS on every surface.
+
+Known limitation: while braking with ax the wheels do not correct v_hat: the estimate is dead
+reckoning on ax from the speed and bias learnt before the braking, and its error is one random
+draw per run. Information limit: the bias comes from the slope of the wheels over the cruise
+before braking; 1.3 s of two rear wheels at paper noise give sd(b) ~ 0.02 m/s^2, i.e. ~0.1 m/s
+after the 6 s of ABS on snow. Even the true speed and a zero bias at the brake onset leave up
+to 1.0 % RMS (ax noise and the sensors' 50 Hz filter delay: v_hat follows v 4.5 ms late, which
+is +0.045 m/s after a 1 g ramp; the wheels share the delay, so the slips stay consistent).
+Measured RMS under ABS with paper noise, 4 surfaces x 2 tyres x seeds 0-7: median 0.5 %, max
+1.74 %, 11 of 64 runs above 1 %; the sd is calibrated (RMS of error/sd 0.97, 97 % within 2 sd).
+A bias change after the braking began, or the r*vy term that the planar accelerometer
+ax = dvx/dt - r vy hides in a braked lane change, persists until the braking ends (1.9 % in
+the noise-free braked lane change).
 
 Wheel-radius calibration: in straight, steady, torque-free running (|ax_lp| < 0.1 m/s^2,
 |r| < 0.02 rad/s, all torques below 5 N m, v > 5 m/s) each wheel's radius scale tracks
@@ -107,7 +130,7 @@ class SpeedOptions:
     """
 
     q_v: float = 2.5e-4
-    q_b: float = 1.0e-6
+    q_b: float = 1.0e-4
     q_a: float = 25.0
     r_meas: float = 0.14
     r_gate: float = 1.0e6
@@ -332,7 +355,7 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
         if nok == 0:
             # no wheel speed: predict only
             q00, q01, q11 = p00, p01, p11
-        elif braking and has_ax:
+        elif has_ax and (braking or v < 3.0):
             v = v + k0 * inn
             q00 = (1.0 - k0) * (1.0 - k0) * p00 + k0 * k0 * rv
             q01 = (1.0 - k0) * p01
