@@ -15,21 +15,37 @@ from contactpatch.evaluate.tables import MetricTable
 ROADS = ("asphalt_dry", "asphalt_wet", "cobblestone_dry", "snow")
 
 
+SEEDS = (0, 1, 2, 3)
+
+
 @cache
-def run(road: str, noise: str = "none", tyre_model: str = "burckhardt"):
+def run(road: str, noise: str = "none", tyre_model: str = "burckhardt", seed: int = 0):
     from contactpatch.bench.simulate import simulate
 
-    return simulate("straight-braking", road=road, noise=noise, tyre_model=tyre_model, seed=0)
+    return simulate("straight-braking", road=road, noise=noise, tyre_model=tyre_model, seed=seed)
 
 
 @cache
-def table(noise: str = "none", tyre_model: str = "burckhardt"):
-    """Front-left rows of every road, RLS and RML+ML, measured and estimated speed."""
+def table(noise: str = "none", tyre_model: str = "burckhardt", wheels=("fl",), seed: int = 0,
+          methods=("rls", "rml_ml")):
+    """Rows of every road for the wheels, methods, measured and estimated speed."""
     import pandas as pd
 
-    frames = [ef.friction_table(run(r, noise, tyre_model).table, run(r, noise, tyre_model).meta,
-                                wheels=("fl",), label=r) for r in ROADS]
+    frames = []
+    for r in ROADS:
+        sim = run(r, noise, tyre_model, seed)
+        d = ef.friction_table(sim.table, sim.meta, methods=methods, wheels=wheels, label=r)
+        frames.append(d.assign(seed=seed))
     return pd.concat(frames, ignore_index=True)
+
+
+@cache
+def seeds_table(noise: str = "paper", tyre_model: str = "burckhardt"):
+    """RLS rows of every road and wheel over SEEDS."""
+    import pandas as pd
+
+    return pd.concat([table(noise, tyre_model, ("fl", "fr", "rl", "rr"), s, ("rls",))
+                      for s in SEEDS], ignore_index=True)
 
 
 def rls(data):
@@ -59,30 +75,121 @@ def test_evaluate_is_empty_without_friction_truth():
     assert ef.evaluate(df, sim.meta) == []
 
 
-def test_rls_noise_free_burckhardt_within_three_percent_and_mu_within_one():
-    """Bench straight braking, Burckhardt tyre, no noise, FL wheel, measured and estimated
-    speed. Issue target |lambda %|, |%lambda_ACT| <= 2 %: measured 0.1-1.9 % (worst: snow,
-    measured v, 1.92 %), so asserted at 3 % to stay stable while the bench evolves; the
-    samples reach 0.6-0.9 lambda* (relaxed slip) before ABS, so lambda* is extrapolated.
-    |mu %| <= 1 % (measured <= 0.1 %)."""
-    d = rls(table())
-    assert len(d) == 8, d
-    worst = d[["lambda %", "%lambda_ACT", "mu %"]].abs().max()
-    assert worst["lambda %"] <= 3.0, d[["run", "v", "lambda %"]]
-    assert worst["%lambda_ACT"] <= 3.0, d[["run", "v", "%lambda_ACT"]]
-    assert worst["mu %"] <= 1.0, d[["run", "v", "mu %"]]
-    assert (d["status"] == "valid").all(), d[["run", "v", "status"]]
+ALL = ("fl", "fr", "rl", "rr")
+FRONT = ("fl", "fr")
+REAR = ("rl", "rr")
+
+
+def test_rls_noise_free_front_wheels_meet_the_two_percent_target_and_mu_within_one():
+    """Issue target, noise-free Burckhardt bench, RLS, measured and estimated speed, front
+    wheels: |lambda %| <= 2 (measured 0.1-1.9 %, worst snow measured v 1.92 %) and
+    |%lambda_ACT| <= 2 at the book's virtual ABS activation (slip >= 0.08) wherever the
+    estimate there is valid (dry -1.8 .. 0.0 %, wet 0.5-0.7 %, snow = lambda %: the slip
+    never reaches 0.08); on cobblestone (lambda* = 0.4) the slip reaches 0.08 at 0.2 lambda*,
+    where the estimator flags 'no peak' (see the xfail below). |mu %| <= 1 on every wheel
+    (measured <= 0.6 %). Rear wheels: see the rear-wheel tests."""
+    d = rls(table(wheels=ALL))
+    assert len(d) == 32, d
+    f = d[d["wheel"].isin(FRONT)]
+    assert f["lambda %"].abs().max() <= 2.0, f[["run", "v", "wheel", "lambda %"]]
+    ok = f[f["ABS status"] == "valid"]
+    assert ok["%lambda_ACT"].abs().max() <= 2.0, ok[["run", "v", "wheel", "%lambda_ACT"]]
+    assert set(f.loc[f["ABS status"] != "valid", "run"]) <= {"cobblestone_dry"}, f
+    assert d["mu %"].abs().max() <= 1.0, d[["run", "v", "wheel", "mu %"]]
+    assert (d["status"] == "valid").all(), d[["run", "v", "wheel", "status"]]
+
+
+def test_rls_noise_free_rear_wheels_within_five_percent():
+    """Rear wheels, noise-free Burckhardt bench: |lambda %| <= 5 (measured: dry 2.6 / 4.5 %,
+    wet 1.7 / 2.6 %, cobblestone 0.7 %, snow 0.8-1.4 %, measured / estimated v). Why worse
+    than the front (0.1-1.9 %): see the xfail below."""
+    d = rls(table(wheels=ALL))
+    r = d[d["wheel"].isin(REAR)]
+    assert r["lambda %"].abs().max() <= 5.0, r[["run", "v", "wheel", "lambda %"]]
+
+
+@pytest.mark.xfail(strict=True, reason="rear wheels, noise-free: lambda % = 2.6 (dry, measured "
+                   "v), 4.5 (dry, estimated), 2.6 (wet, estimated) > 2 %. Not the load "
+                   "estimate's accuracy (est Fz = SVF(true Fz) within 0.15 %; mu within 0.003 of "
+                   "SVF(Fx)/SVF(Fz); the torque channel is the wheel's torque exactly) but its "
+                   "sensitivity: the rear load halves during the event (2171 -> 1032 N, front "
+                   "+42 %) and the rear event is short (57 samples vs 94: the rear wheels reach "
+                   "ABS first); rear lambda % moves -10.8 / +2.6 / +35 % with the load-transfer "
+                   "lag 0 / 0.02 (the bench's) / 0.04 s, the front -4.4 / +0.5 / +4.1 %; rear "
+                   "%lambda_ACT at slip 0.08: 4.1 / 8.5 % dry, 2.3 / 4.8 % wet. Filter "
+                   "cut-off 15-60 Hz (4.9 / 2.6 / 3.0 / 4.6 %) and sigma_kappa +-10 % (2.7 / "
+                   "2.6 / 2.8 %) do not remove it; the residual is not located")
+def test_issue_target_rls_noise_free_rear_wheels_two_percent():
+    d = rls(table(wheels=ALL))
+    r = d[d["wheel"].isin(REAR)]
+    assert r["lambda %"].abs().max() <= 2.0
+
+
+@pytest.mark.xfail(strict=True, reason="%lambda_ACT read as the book (ABS activated virtually "
+                   "at the constant slip 0.08 of METHODS §E while the data continue): on "
+                   "cobblestone (lambda* = 0.4) the slip reaches 0.08 at sample 38-40 of 61-85, "
+                   "0.2 lambda*, where the running estimate is a flagged 'no peak' lower bound "
+                   "(-80 %). A constant threshold below every surface's lambda* cannot also be "
+                   "near the peak on all of them (lambda* 0.06-0.4 here; the book's 0.10/0.13)")
+def test_issue_target_rls_noise_free_lambda_act_two_percent_every_surface():
+    d = rls(table(wheels=FRONT))
+    assert d["%lambda_ACT"].abs().max() <= 2.0
+
+
+def test_lambda_act_is_the_estimate_at_the_constant_slip_threshold_not_the_final_one():
+    """Where the slip crosses 0.08 inside the event (dry, wet, cobblestone), the ABS sample is
+    that crossing, before the event's end, and %lambda_ACT is the running estimate there
+    (differs from lambda %); on snow (lambda* = 0.06) the slip never reaches 0.08 and the
+    event's end at the bench's ABS (seen as the release) is used, so the two are equal."""
+    from contactpatch.estimators.friction_peak import identify_log, options_for_log
+
+    d = rls(table(wheels=("fl",)))
+    sim = run("asphalt_dry")
+    res = identify_log(sim.table, ef.vehicle_from_meta(sim.meta),
+                       sim.table["vx_ref"].to_numpy(float), options_for_log(sim.meta))
+    ev = next(e for e in res.events if e.wheel == 0)
+    lam = res.samples.lam[ev.start:ev.stop, 0]
+    k = int(np.argmax(lam >= 0.08)) + 1
+    row = d[(d["run"] == "asphalt_dry") & (d["v"] == "measured")].iloc[0]
+    assert row["ABS sample"] == k < row["samples"], (row["ABS sample"], k, row["samples"])
+    lam_k = ev.track.lam_star[k - 1]
+    true_k = float(sim.table["true_slip_peak_fl"].iloc[int(res.samples.index[ev.start + k - 1])])
+    assert row["%lambda_ACT"] == pytest.approx(100 * (lam_k - true_k) / true_k)
+    crossed = d[d["run"] != "snow"]
+    assert (crossed["ABS from"] == "slip >= 0.08").all(), crossed[["run", "ABS from"]]
+    assert (crossed["ABS sample"] < crossed["samples"]).all()
+    assert (crossed["%lambda_ACT"] != crossed["lambda %"]).all()
+    snow = d[d["run"] == "snow"]
+    assert (snow["ABS from"] != "slip >= 0.08").all()
+    np.testing.assert_allclose(snow["%lambda_ACT"], snow["lambda %"])
 
 
 @pytest.mark.slow
-def test_rls_mu_star_within_five_percent_with_paper_noise():
-    """Issue target met: mu* within 5 % with paper noise (measured, seed 0: -4.7 .. -1.1 %;
-    with the torques aligned to the sensors' filter, -1.2 % lower than unaligned: lambda*_hat
-    sits at the end of the data, 0.6-0.7 lambda*, where mu is 1-4 % below mu*; seed 1 gives
-    -7.9 % on cobblestone, so this holds for seed 0, not for every noise draw)."""
-    d = rls(table("paper"))
-    assert len(d) == 8
-    assert d["mu %"].abs().max() <= 5.0, d[["run", "v", "mu %"]]
+def test_rls_mu_star_with_paper_noise_over_four_seeds_within_ten_percent():
+    """mu* with paper noise, FL, RLS, Burckhardt bench, seeds 0-3, every road, measured and
+    estimated speed: |mu %| <= 10 (measured worst per seed 4.7 / 7.9 / 5.5 / 5.3 %; the
+    reviewer's 234 / 290 % were the mu(1) extrapolations of defect 1, now flagged lower
+    bounds). No estimate is absurd on any wheel: mu*_hat <= 2.5 mu* (measured <= 1.12)."""
+    d = seeds_table()
+    fl = d[d["wheel"] == "fl"]
+    assert len(fl) == 8 * len(SEEDS)
+    worst = fl.groupby("seed")["mu %"].agg(lambda x: x.abs().max())
+    assert worst.max() <= 10.0, worst.to_dict()
+    assert (d["mu*_hat"] <= 2.5 * d["true mu*"]).all(), d[["run", "wheel", "mu*_hat"]]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="mu* within 5 % with paper noise holds for seed 0 only "
+                   "(FL worst |mu %| seeds 0-3: 4.7, 7.9, 5.5, 5.3). Part of the same "
+                   "information limit as lambda*: mu*_hat is biased low (FL mean over seeds and "
+                   "speed sources -3.8 dry, -1.8 wet, -3.6 cobblestone, -2.6 snow %: the "
+                   "estimate sits near the end of the data, 0.6-0.7 lambda*, where mu < mu*) "
+                   "with a seed-to-seed sd of 1.4 / 2.6 / 4.6 / 1.8 % (all four wheels: sd 6.0 "
+                   "/ 3.6 / 7.2 / 5.8 %); bias + 2 sd exceeds 5 % on every surface")
+def test_issue_target_rls_mu_star_five_percent_paper_noise_every_seed():
+    fl = seeds_table()
+    fl = fl[fl["wheel"] == "fl"]
+    assert fl["mu %"].abs().max() <= 5.0
 
 
 @pytest.mark.slow

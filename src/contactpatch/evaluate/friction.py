@@ -7,12 +7,17 @@ source (measured ``vx_ref``, or bench truth ``true_vx`` when there is no ``vx_re
 * true lambda* (``true_slip_peak_<w>`` at the event's last sample), the number of samples and
   their time (Ts = 5 ms), the final lambda*_hat and ``lambda% = 100 (lambda*_hat - lambda*) /
   lambda*`` (DESIGN.md, "Evaluation metrics");
-* the sample at which ABS switches on: the first sample of the event where the bench's
-  ``true_abs_active_<w>`` is 1 (the bench ABS fires at a constant slip threshold, lambda* of
-  the surface, or on a wheel-deceleration threshold); for a log without that column, the first
-  sample whose slip reaches the estimator's constant ``abs_threshold``; when neither happens
-  inside the event but the event ended on an ABS release seen in the brake torque, its last
-  sample; and ``%lambda_ACT``, the same error at that sample;
+* the sample at which ABS switches on, read as the book does (ABS activated virtually at a
+  constant slip threshold while the data continue): the first sample of the event whose
+  measured slip reaches the estimator's constant ``abs_threshold`` (0.08, METHODS §E); when
+  the slip never gets there inside the event (snow: lambda* = 0.06; the bench's own ABS fired
+  first and ended the data), the first sample where the bench's ``true_abs_active_<w>`` is 1,
+  or, failing that, the event's last sample when it ended on an ABS release seen in the brake
+  torque (column ``ABS from`` says which); and ``%lambda_ACT``, the same error as lambda % at
+  that sample (the running estimate there against lambda* there), with the estimator's status
+  there (``ABS status``: at 0.08 on cobblestone, lambda* = 0.4, the data have reached 0.2
+  lambda* and the estimate is a flagged 'no peak' lower bound). With the bench's ABS alone
+  %lambda_ACT = lambda % on every run: its events end at its activation.
 * true mu*, final mu*_hat and ``mu %``; why the event ended; the estimator's final status
   ("no peak": the fitted curve is monotone, lambda*_hat = 1 by convention).
 
@@ -118,15 +123,21 @@ def event_rows(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray, meth
         true_lam = float(df[f"true_slip_peak_{w}"].iloc[last])
         true_mu = float(df[f"true_mu_peak_{w}"].iloc[last]) if f"true_mu_peak_{w}" in df \
             else math.nan
+        # the book's reading: ABS switches on virtually at a constant slip threshold while the
+        # data continue; the estimate there against the final one
+        k_act = ev.abs_sample if 0 < ev.abs_sample <= ev.n else 0
+        act_src = f"slip >= {opt.abs_threshold:g}"
         col = f"true_abs_active_{w}"
-        if col in df:
+        if k_act == 0 and col in df:
+            # the slip never reached the threshold inside the event: the bench's ABS fired
+            # first (on its own slip/deceleration trigger) and ended the data there
             on = np.nonzero(df[col].to_numpy()[idx] > 0.5)[0]
             k_act = int(on[0]) + 1 if len(on) else 0
-        else:
-            k_act = ev.abs_sample
+            act_src = "bench ABS"
         if k_act == 0 and ev.reason == "abs":
             # the estimator saw the ABS release (brake-torque drop) before the bench's flag
             k_act = ev.n
+            act_src = "ABS release"
         tr = ev.track
         lam_act = float(tr.lam_star[k_act - 1]) if k_act > 0 else math.nan
         true_act = float(df[f"true_slip_peak_{w}"].iloc[int(idx[k_act - 1])]) if k_act > 0 \
@@ -135,8 +146,9 @@ def event_rows(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray, meth
             "wheel": w, "method": METHOD_LABEL.get(method, method),
             "true lambda*": true_lam, "samples": ev.n, "seconds": ev.n * ts,
             "lambda*_hat": float(tr.lam_star[-1]), "lambda %": _pct(tr.lam_star[-1], true_lam),
-            "ABS sample": k_act, "ABS seconds": k_act * ts,
+            "ABS sample": k_act, "ABS seconds": k_act * ts, "ABS from": act_src,
             "%lambda_ACT": _pct(lam_act, true_act) if k_act > 0 else math.nan,
+            "ABS status": STATUS.get(int(tr.status[k_act - 1]), "?") if k_act > 0 else "-",
             "true mu*": true_mu, "mu*_hat": float(tr.mu_star[-1]),
             "mu %": _pct(tr.mu_star[-1], true_mu), "end": ev.reason,
             "status": STATUS.get(int(tr.status[-1]), "?"),
