@@ -72,6 +72,60 @@ def test_kernel_equals_matrix_kalman_filter_oracle(has_ax):
     assert res.has_ax == has_ax
 
 
+def matrix_ekf_driven(df, opt: sp.SpeedOptions):
+    """Textbook EKF on x = [v, b, d] with explicit matrices for a front-driven car in steady
+    driving: z_rear = mean(rear) = v (variance r/2), then z_front = mean(front) = v (1 + d)
+    (h = [1 + d, 0, v], variance r/2); d forgotten (sd 0.05, uncorrelated) while the drive
+    torque is not steady (|T - T_lp| > 5 % T_lp + 5 N m, T_lp: 0.5 s low-pass)."""
+    dt = 1e-3
+    om = df[[f"omega_{w}" for w in ("fl", "fr", "rl", "rr")]].to_numpy()
+    ax = df["ax"].to_numpy()
+    tq = df["drive_torque_fl"].to_numpy()
+    zr, zf = om[:, 2:].mean(axis=1) * VP.rw, om[:, :2].mean(axis=1) * VP.rw
+    x = np.array([om[0].mean() * VP.rw, 0.0, 0.0])
+    p = np.diag([opt.v0_sd ** 2, opt.b0_sd ** 2, 0.05 ** 2])
+    f = np.array([[1.0, -dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    q = np.diag([opt.q_v * dt, opt.q_b * dt, opt.q_d * dt])
+    t_lp = 0.0
+    out = np.empty(len(zr))
+    for k in range(len(zr)):
+        x = f @ x + np.array([ax[k] * dt, 0.0, 0.0])
+        p = f @ p @ f.T + q
+        t_lp += dt / (0.5 + dt) * (tq[k] - t_lp)
+        steady = abs(tq[k] - t_lp) <= 0.05 * abs(t_lp) + 5.0
+        if not steady:
+            p[2, :2] = p[:2, 2] = 0.0
+            p[2, 2] = 0.05 ** 2
+        h = np.array([[1.0, 0.0, 0.0]])
+        kg = p @ h.T / (h @ p @ h.T + opt.r_meas / 2)
+        x = x + (kg * (zr[k] - x[0])).ravel()
+        p = (np.eye(3) - kg @ h) @ p
+        if steady:
+            h = np.array([[1.0 + x[2], 0.0, x[0]]])
+            kg = p @ h.T / (h @ p @ h.T + opt.r_meas / 2)
+            x = x + (kg * (zf[k] - x[0] * (1.0 + x[2]))).ravel()
+            p = (np.eye(3) - kg @ h) @ p
+        out[k] = x[0]
+    return out, x
+
+
+def test_steady_driving_uses_the_driven_wheels_as_the_matrix_ekf_oracle():
+    """Front-driven cruise, 60 N m on the front wheels, which roll 0.3 % fast (traction slip):
+    the kernel's scalar [v, b, d] updates equal the matrix EKF (to rounding, 1e-9 m/s), the
+    slip state converges to 0.003 and v_hat follows the rear wheels' level, not the mean."""
+    df, v = cruise_log(n=3000, noise=0.2)
+    df["omega_fl"] = df["omega_fl"] * 1.003
+    df["omega_fr"] = df["omega_fr"] * 1.003
+    df["drive_torque_fl"] = df["drive_torque_fr"] = 60.0
+    opt = sp.SpeedOptions(tau_radius=1e300)
+    res = sp.estimate_speed(df, VP, opt)
+    ref, x = matrix_ekf_driven(df, opt)
+    np.testing.assert_allclose(res.vx, ref, rtol=0, atol=1e-9)
+    assert abs(x[2] - 0.003) < 5e-4, f"driven slip {x[2]:.5f}, expected 0.003"
+    err = np.abs(res.vx - v)[1000:].mean()
+    assert err < 0.01, f"mean |v_hat - v| {err:.4f} m/s (a plain 4-wheel mean is 0.03 m/s off)"
+
+
 def test_streaming_equals_batch_to_the_last_bit():
     df, _ = cruise_log(n=800)
     df.loc[400:, "brake_torque_fl"] = 300.0
@@ -135,8 +189,8 @@ def test_speed_rms_under_abs_is_bounded_for_every_seed_and_surface(seed_grid):
     comes near free rolling (the fastest wheel stays 7-17 % below v on dry asphalt, 25 % on
     cobblestone), so the estimate is dead reckoning on ax from the bias and speed learnt in the
     1.5 s of cruise: its error is one random draw per run (information limit: the slope of
-    1.3 s of two rear wheels at paper noise, PSD 1.4e-4 (m/s)^2 s each, has sd ~0.02 m/s^2).
-    Measured with seeds 0-3: median 0.51 %, max 1.12 % (snow seed 1); seeds 4-7: max 1.67 %.
+    1.3 s of four wheels at paper noise, PSD 1.4e-4 (m/s)^2 s each, has sd ~0.014 m/s^2).
+    Measured with seeds 0-3: median 0.55 %, max 1.13 % (snow seed 1); seeds 4-7: max 1.49 %.
     Bounds: median <= 0.75 % and every run <= 1.5 % (the previous tuning, q_b = 2.5e-3 and a
     7x too small wheel variance, gave 1.89-2.27 % on all four surfaces with seed 3)."""
     rms = np.array([seed_grid[k][0] for k in seed_grid])
@@ -145,7 +199,7 @@ def test_speed_rms_under_abs_is_bounded_for_every_seed_and_surface(seed_grid):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 5 target <= 1 % is not met on every seed: "
-                   "snow seed 1 1.12 % (seeds 0-3, MF tyre); information-limited, see above")
+                   "snow seed 1 1.13 % (seeds 0-3, MF tyre); information-limited, see above")
 def test_speed_rms_under_abs_meets_the_one_percent_target_on_every_seed(seed_grid):
     """The issue-5 target as stated, per run. Known to fail (strict xfail: it turns red if
     it starts passing, so the note above gets updated)."""
@@ -159,7 +213,7 @@ def test_speed_sd_is_calibrated_under_abs_over_seeds(seed_grid):
     one draw (the error is a single bias draw integrated), so the pool is ~16 draws: the RMS
     of 16 N(0, 1) draws has sd 0.18 (window +-2.8 sd), and the count within 2 sd is
     binomial(16, 0.954), 3 sd below its mean at 0.80. Measured: RMS(z) 0.85, 100 % within
-    2 sd (seeds 0-7, both tyres: 0.97, 97 %); the previous tuning: RMS(z) 0.57-0.68 (sd too
+    2 sd (seeds 0-7, both tyres: 0.92, 98 %); the previous tuning: RMS(z) 0.57-0.68 (sd too
     wide on lucky seeds, and 85 % within 2 sd on seed 3)."""
     z = np.concatenate([seed_grid[k][1] for k in seed_grid])
     rms_z = float(np.sqrt(np.mean(z ** 2)))
@@ -195,7 +249,7 @@ def test_no_accelerometer_mode_tracks_normal_driving():
 
 def test_no_accelerometer_mode_on_the_bench_start_stop_run():
     """Degraded mode on the bench's accel-brake run (0 -> 80 km/h, 0.3 g to a stop) with paper
-    noise and ax dropped: RMS error < 2 % of v above 3 m/s (measured 1.05 %; 0.26 % with ax,
+    noise and ax dropped: RMS error < 2 % of v above 3 m/s (measured 1.05 %; 0.32 % with ax,
     asserted below)."""
     from contactpatch.bench.simulate import simulate
 
@@ -209,7 +263,7 @@ def test_no_accelerometer_mode_on_the_bench_start_stop_run():
 def test_start_from_rest_does_not_teach_the_bias():
     """With ax on the same accel-brake run: the bias is frozen below 3 m/s. On the bench ax
     reads +2.8 m/s^2 for 0.4 s while the car is still held at the start; learnt as bias it
-    took ~10 s to unlearn (2.8 % RMS above 3 m/s). Measured 0.26 %; bound 0.6 % (the previous
+    took ~10 s to unlearn (2.8 % RMS above 3 m/s). Measured 0.32 %; bound 0.6 % (the previous
     defaults gave 0.99 %)."""
     from contactpatch.bench.simulate import simulate
 

@@ -19,7 +19,12 @@ is corrected by ONE wheel-speed measurement per sample, built from the four whee
 * braking (a brake torque above ``brake_on``, or with the accelerometer ax < -``ax_brake``):
   the fastest wheel;
   driving (a drive torque above ``brake_on``): the mean of the non-driven wheels; otherwise the
-  mean of all four;
+  mean of all four. In steady driving with ax (v > 3 m/s, the driven wheels' mean torque
+  within 5 % + 5 N m of its 0.5 s low-pass) the driven wheels' mean is a second measurement,
+  ``v (1 + d)``: d, their traction slip, is a third state (random walk ``q_d``; an EKF update
+  linearised at d), forgotten (sd 0.05, uncorrelated) whenever the torque is not steady. A
+  constant slip offset does not hide the slope of v, so the driven wheels halve the variance
+  of the bias learnt in a cruise, while v keeps the non-driven wheels' level;
 * gating (braked wheels above 3 m/s only): the measurement variance ``r_meas`` is raised to
   ``r_gate`` when the wheel's slip against v_hat exceeds ``slip_gate``, or when its
   acceleration ``domega R`` differs from ax by more than ``acc_gate`` (the wheel is spinning
@@ -56,12 +61,14 @@ chase the wheel noise of the last few tenths of a second before the braking: see
 Known limitation: while braking with ax the wheels do not correct v_hat: the estimate is dead
 reckoning on ax from the speed and bias learnt before the braking, and its error is one random
 draw per run. Information limit: the bias comes from the slope of the wheels over the cruise
-before braking; 1.3 s of two rear wheels at paper noise give sd(b) ~ 0.02 m/s^2, i.e. ~0.1 m/s
-after the 6 s of ABS on snow. Even the true speed and a zero bias at the brake onset leave up
-to 1.0 % RMS (ax noise and the sensors' 50 Hz filter delay: v_hat follows v 4.5 ms late, which
-is +0.045 m/s after a 1 g ramp; the wheels share the delay, so the slips stay consistent).
-Measured RMS under ABS with paper noise, 4 surfaces x 2 tyres x seeds 0-7: median 0.5 %, max
-1.74 %, 11 of 64 runs above 1 %; the sd is calibrated (RMS of error/sd 0.97, 97 % within 2 sd).
+before braking; 1.3 s of four wheels at paper noise give sd(b) ~ 0.014 m/s^2 (two: 0.02),
+i.e. ~0.09 m/s after the 6 s of ABS on snow. Even the true speed and a zero bias at the brake
+onset leave up to 1.0 % RMS (ax noise and the sensors' 50 Hz filter delay: v_hat follows v
+4.5 ms late, +0.045 m/s after a 1 g ramp; the wheels share the delay, so the slips stay
+consistent).
+Measured RMS under ABS with paper noise, 4 surfaces x 2 tyres x seeds 0-7: median 0.57 %, mean
+0.61 %, max 1.56 %, 10 of 64 runs above 1 % (without the driven wheels: 0.54 / 0.65 / 1.74 %,
+11 runs); the sd is calibrated (RMS of error/sd 0.92, 98 % within 2 sd).
 A bias change after the braking began, or the r*vy term that the planar accelerometer
 ax = dvx/dt - r vy hides in a braked lane change, persists until the braking ends (1.9 % in
 the noise-free braked lane change).
@@ -126,12 +133,14 @@ class SpeedOptions:
     ax_brake [m/s^2]; tau_radius [s]; tau_wheel_acc: smoothing of the wheel accelerations [s];
     v0_sd: initial sd of v [m/s]; b0_sd: initial sd of the bias [m/s^2]; up_gate: a braked
     wheel faster than v_hat by more than this fraction is ignored (a wheel spinning up after an
-    ABS release overshoots the car while its tyre force relaxes) [-].
+    ABS release overshoots the car while its tyre force relaxes) [-]; q_d: PSD of the drift of
+    the driven wheels' slip ratio in steady driving [1/s].
     """
 
     q_v: float = 2.5e-4
     q_b: float = 1.0e-4
     q_a: float = 25.0
+    q_d: float = 1.0e-6
     r_meas: float = 0.14
     r_gate: float = 1.0e6
     slip_gate: float = 0.05
@@ -150,7 +159,7 @@ class SpeedOptions:
         return np.array([self.q_v, self.q_b, self.q_a, self.r_meas, self.r_gate, self.slip_gate,
                          self.acc_gate, self.slip_scale, self.brake_on, self.ax_brake,
                          self.tau_radius, self.tau_wheel_acc, self.v0_sd, self.b0_sd,
-                         self.up_gate])
+                         self.up_gate, self.q_d])
 
 
 # state vector layout
@@ -166,7 +175,12 @@ _OMH = 22       # 22..25 last valid omega
 _OMOK = 26      # 26..29 1 if the wheel's previous sample was valid
 _BRH = 30       # 30..33 last valid brake torque
 _DRH = 34       # 34..37 last valid drive torque
-_NSTATE = 38
+_D = 38         # slip ratio of the driven wheels' mean in steady driving [-]
+_P02, _P12, _P22 = 39, 40, 41
+_TLP = 42       # low-passed mean drive torque of the driven wheels [N m]
+_NSTATE = 43
+_D0_SD = 0.05   # prior sd of the driven slip at the start of a steady-driving stretch [-]
+_TAU_TORQUE = 0.5   # low-pass of the drive torque for the steadiness test [s]
 _NOUT = 11
 
 
@@ -175,6 +189,19 @@ def new_state() -> np.ndarray:
     s = np.zeros(_NSTATE)
     s[_SCALE:_SCALE + 4] = 1.0
     return s
+
+
+@njit(cache=True, error_model="numpy")
+def _update3(x0, x1, x2, p00, p01, p02, p11, p12, p22, h0, h2, inn, r):
+    """Scalar Kalman update of a 3-state [x0, x1, x2] with h = [h0, 0, h2], innovation inn and
+    variance r; P symmetric (6 entries). Returns the updated state and P."""
+    g0 = p00 * h0 + p02 * h2
+    g1 = p01 * h0 + p12 * h2
+    g2 = p02 * h0 + p22 * h2
+    s = h0 * g0 + h2 * g2 + r
+    f = inn / s
+    return (x0 + g0 * f, x1 + g1 * f, x2 + g2 * f, p00 - g0 * g0 / s, p01 - g0 * g1 / s,
+            p02 - g0 * g2 / s, p11 - g1 * g1 / s, p12 - g1 * g2 / s, p22 - g2 * g2 / s)
 
 
 @njit(cache=True, error_model="numpy")
@@ -187,6 +214,7 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
     q_v, q_b, q_a, r_meas, r_gate = par[0], par[1], par[2], par[3], par[4]
     slip_gate, acc_gate, slip_scale, brake_on, ax_brake = par[5], par[6], par[7], par[8], par[9]
     tau_r, tau_w, v0_sd, b0_sd, up_gate = par[10], par[11], par[12], par[13], par[14]
+    q_d = par[15]
     rnom = geo[0]
     vi = np.zeros(4)
     ok = np.zeros(4, dtype=np.bool_)
@@ -253,6 +281,11 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
             st[_P00] = v0_sd * v0_sd
             st[_P01] = 0.0
             st[_P11] = b0_sd * b0_sd
+            st[_D] = 0.0
+            st[_P02] = 0.0
+            st[_P12] = 0.0
+            st[_P22] = _D0_SD * _D0_SD
+            st[_TLP] = 0.0
             for i in range(4):
                 st[_OMP + i] = om[i]
                 st[_OMOK + i] = 1.0 if ok[i] else 0.0
@@ -287,6 +320,10 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
             n01 = p01 + dt * p11
             n11 = p11 + q_a * dt
         p00, p01, p11 = n00, n01, n11
+        # driven slip d: a random walk, uncorrelated with [v, b] except in steady driving
+        d, p02, p12 = st[_D], st[_P02], st[_P12]
+        p22 = st[_P22] + q_d * dt
+        p02 = p02 - dt * p12 if has_ax else p02 + dt * p12
         acc_est = (a_meas - b) if has_ax else b
         st[_AXLP] += dt / (0.2 + dt) * (acc_est - st[_AXLP])
         # --- measurement selection
@@ -308,6 +345,15 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
                 zall += vi[i]
         zall = zall / nok if nok > 0 else 0.0
         n_used = float(max(nok, 1))
+        z_d = 0.0       # mean of the driven wheels present (used in steady driving)
+        n_d = 0.0
+        t_drv = 0.0     # mean drive torque of the driven wheels
+        n_drv = 0.0
+        for i in range(4):
+            if geo[5 + i] > 0.5:
+                t_drv += tdr[i]
+                n_drv += 1.0
+        t_drv = t_drv / n_drv if n_drv > 0.0 else 0.0
         if braking:
             n_used = 1.0
             for i in range(4):
@@ -320,11 +366,17 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
                 if ok[i] and geo[5 + i] < 0.5:
                     z += vi[i]
                     cnt += 1.0
+                elif ok[i]:
+                    z_d += vi[i]
+                    n_d += 1.0
             if cnt > 0.0:
                 z = z / cnt
                 n_used = cnt
             else:
                 z = zall
+                n_d = 0.0       # no non-driven wheel: the driven slip is not observable
+            if n_d > 0.0:
+                z_d = z_d / n_d
         else:
             z = zall
         vref = max(abs(v), V_MIN_SLIP)
@@ -346,9 +398,19 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
             elif slip > 0.0:
                 # no accelerometer: the wheels are all there is; trust falls with the slip
                 rv = rv * (1.0 + (slip / 0.01) ** 2)
-        # --- update with H = [1, 0]; while braking with the accelerometer the bias is frozen
-        # (a suboptimal gain K = [k0, 0], Joseph-form covariance): slipping wheels must not
-        # be explained as accelerometer bias
+        # --- update with H = [1, 0]; while braking with the accelerometer (or below 3 m/s) the
+        # bias is frozen (a suboptimal gain K = [k0, 0], Joseph-form covariance): slipping
+        # wheels must not be explained as accelerometer bias.
+        # Steady driving (with ax, above 3 m/s, the non-driven wheels present, the drive torque
+        # steady): the driven wheels also measure v, through their slip d (constant while the
+        # torque is); otherwise d is forgotten (prior sd _D0_SD, no correlation with [v, b])
+        st[_TLP] += dt / (_TAU_TORQUE + dt) * (t_drv - st[_TLP])
+        steady_drive = (has_ax and driving and not braking and v > 3.0 and n_d > 0.0
+                        and abs(t_drv - st[_TLP]) <= 0.05 * abs(st[_TLP]) + 5.0)
+        if not steady_drive:
+            p02 = 0.0
+            p12 = 0.0
+            p22 = _D0_SD * _D0_SD
         s_inn = p00 + rv
         k0 = p00 / s_inn
         inn = z - v
@@ -360,6 +422,15 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
             q00 = (1.0 - k0) * (1.0 - k0) * p00 + k0 * k0 * rv
             q01 = (1.0 - k0) * p01
             q11 = p11
+        elif steady_drive:
+            # two scalar updates of [v, b, d]: non-driven mean (h = [1, 0, 0]), then the
+            # driven mean z_d = v (1 + d) (linearised: h = [1 + d, 0, v])
+            v, b, d, p00, p01, p02, p11, p12, p22 = _update3(
+                v, b, d, p00, p01, p02, p11, p12, p22, 1.0, 0.0, inn, rv)
+            v, b, d, p00, p01, p02, p11, p12, p22 = _update3(
+                v, b, d, p00, p01, p02, p11, p12, p22, 1.0 + d, v, z_d - v * (1.0 + d),
+                r_meas / n_d)
+            q00, q01, q11 = p00, p01, p11
         else:
             k1 = p01 / s_inn
             v = v + k0 * inn
@@ -369,6 +440,7 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
             q11 = p11 - k1 * p01
         st[_V], st[_B] = v, b
         st[_P00], st[_P01], st[_P11] = q00, q01, q11
+        st[_D], st[_P02], st[_P12], st[_P22] = d, p02, p12, p22
         # --- radius calibration in straight, steady, torque-free running
         steady = valid and abs(st[_AXLP]) < 0.1 and abs(r) < 0.02 and v > 5.0
         for i in range(4):
