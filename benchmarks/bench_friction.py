@@ -110,12 +110,22 @@ def study() -> None:
     methods = ("rls", "rls_burckhardt", "rls_rational", "rml_ml")
     cols = ["run", "v", "wheel", "method", "true lambda*", "samples", "lambda*_hat", "lambda %",
             "%lambda_ACT", "mu %"]
-    for tyre, noise in (("burckhardt", "none"), ("burckhardt", "paper"), ("mf", "none")):
+    summary = []
+    for tyre, noise in (("burckhardt", "none"), ("burckhardt", "paper"), ("mf", "none"),
+                        ("mf", "paper")):
         mt = friction_study(noise=noise, tyre_model=tyre, methods=methods, wheels=("fl",))
         print(f"3. {mt.title}")
-        print(mt.data[cols].round(4).to_string(index=False))
-        agg = mt.data.groupby("method")["lambda %"].agg(lambda x: float(np.median(np.abs(x))))
-        print("   median |lambda %| by method:", agg.round(2).to_dict())
+        print(mt.data[cols + ["status"]].round(4).to_string(index=False))
+        g = mt.data.groupby("method")
+        row = pd.DataFrame({
+            "median |lambda %|": g["lambda %"].agg(lambda x: float(np.median(np.abs(x)))),
+            "median |mu %|": g["mu %"].agg(lambda x: float(np.median(np.abs(x)))),
+            "valid": g["status"].agg(lambda x: f"{int((x == 'valid').sum())}/{len(x)}")})
+        summary.append(row.assign(tyre=tyre, noise=noise).reset_index())
+    print("3. model choice, FL, seed 0, 4 surfaces x 2 speed sources (flagged rows included: "
+          "their lambda*_hat is the lower bound)")
+    print(pd.concat(summary)[["tyre", "noise", "method", "median |lambda %|", "median |mu %|",
+                              "valid"]].round(2).to_string(index=False))
 
 
 def bound() -> None:

@@ -65,9 +65,11 @@ def test_bound_equals_the_spread_of_a_monte_carlo_maximum_likelihood_fit():
 def test_paper_noise_bound_on_lambda_star_is_wider_than_the_issue_target():
     """Why the strict xfail of the 4 % target stays: on the bench's straight braking with paper
     noise (wheel speed sd = 5/3 % of its peak, white at 1 kHz), the Cramér-Rao sd of lambda*
-    for the FL event is 49 % dry, 94 % wet, 38 % cobblestone, 518 % snow of lambda* -- every
-    one far above 4 %, so no unbiased estimator (RLS or other) meets |lambda %| <= 4 % except
-    by chance. Asserted: the bound exceeds 4 % on every surface."""
+    for the FL event is 49 % dry, 94 % wet, 38 % cobblestone, 518 % snow of lambda* per wheel
+    -- every one far above 4 %, so no unbiased per-wheel estimator (RLS or other) meets
+    |lambda %| <= 4 % except by chance. (Pooling the four wheels on a uniform road: 3.2 / 9.1
+    / 11.2 / 331 %, the reviewer's figures: only dry asphalt pooled comes under 4 %.)
+    Asserted: the per-wheel bound exceeds 4 % on every surface."""
     sd = {r: ef.lambda_star_bound(run(r, "paper").table, run(r, "paper").meta, "fl")["sd_pct"]
           for r in ROADS}
     assert min(sd.values()) > 4.0, sd

@@ -193,18 +193,21 @@ def test_issue_target_rls_mu_star_five_percent_paper_noise_every_seed():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured with paper noise (FL, Burckhardt tyre, seed 0, "
-                   "torques aligned with the sensors' 50 Hz filter): lambda % = %lambda_ACT = "
-                   "-37/-37 dry, -37/-37 wet, -23/-24 cobblestone, -36/-34 snow (measured/"
-                   "estimated v); seeds 1-2: -21 .. -52 % or no peak. Bound, not a tuning "
-                   "problem: the output-error Cramer-Rao sd of lambda* from the event's wheel "
-                   "speed (test_friction_bound.py; optimistic: torque, speed, load, relaxation "
-                   "known, 3 unknowns) is 49 % dry, 94 % wet, 38 % cobblestone, 518 % snow of "
-                   "lambda*; the best of 27 braking-event designs (ramp 0.3-1 s, demand 1.2-2.5 "
-                   "mu* g, slip-only ABS at 1.5-2.5 lambda*) gives 8.9/6.7/4.1/29 %. With wheel-"
-                   "speed noise sd = 5/3 % of its peak a <= 100-sample event does not hold the "
-                   "information for 4 %; that needs about 0.2 % (dry) .. 0.02 % (snow) noise. "
-                   "The RLS estimate lands near the end of the data (0.6-0.7 lambda*)")
+@pytest.mark.xfail(strict=True, reason=(
+    'measured with paper noise (FL, Burckhardt tyre, seed 0, torques aligned with'
+    " the sensors' 50 Hz filter): lambda % / %lambda_ACT (at slip 0.08) = -37/-38 "
+    'dry, -37/-39 wet, -23/-80 (flagged no peak at 0.08) cobblestone, -36/-36 snow '
+    '(measured v; estimated v within 4 points); seeds 1-2: '
+    '-21 .. -52 % or no peak. Bound, not a tuning problem: the output-error '
+    "Cramer-Rao sd of lambda* per wheel from the event's wheel speed "
+    '(test_friction_bound.py; optimistic: torque, speed, load, relaxation known, '
+    '3 unknowns) is 49 % dry, 94 % wet, 38 % cobblestone, 518 % snow of lambda*; '
+    'the best of 27 braking-event designs (ramp 0.3-1 s, demand 1.2-2.5 mu* g, '
+    'slip-only ABS at 1.5-2.5 lambda*) gives 8.9/6.7/4.1/29 %. With wheel-speed '
+    'noise sd = 5/3 % of its peak a <= 100-sample event does not hold the '
+    'information for 4 %; that needs about 0.2 % (dry) .. 0.02 % (snow) noise. '
+    'The RLS estimate lands near the end of the data (0.6-0.7 lambda*)'
+))
 def test_issue_target_rls_paper_noise_four_percent():
     d = rls(table("paper"))
     assert d[["lambda %", "%lambda_ACT"]].abs().to_numpy().max() <= 4.0

@@ -17,10 +17,26 @@ Methods (``method=``):
   a Burckhardt curve, O(96) 3x3 updates per sample. Why the offset: a slip offset of 0.001
   (a 0.1 % speed error, e.g. the free-rolling slip of the reference wheels) breaks the plain
   Burckhardt bank (lambda* -> "no peak") on every bench surface with estimated speed, and
-  the offset model absorbs it exactly (mu(lam + d) stays in the family). Numbers:
-  benchmarks/bench_friction.py --study (median |lambda %| on the noise-free Burckhardt bench:
-  offset bank 2.2 %, plain bank 78 %, rational LP 12 %, RML+ML 29 %). Optional
-  effective-variance weights (``slip_noise``, ``mu_noise``) for errors in both variables.
+  the offset model absorbs it exactly (mu(lam + d) stays in the family). Numbers
+  (benchmarks/bench_friction.py --study: median |lambda %| over 4 surfaces x measured/estimated
+  speed, FL, seed 0; flagged rows count with their lower bound; valid rows in brackets):
+
+      tyre, noise            offset bank     plain bank      rational LP     RML+ML
+      Burckhardt, none       0.7 % (8/8)     16.3 % (4/8)    12.6 % (6/8)    28.4 % (3/8)
+      Burckhardt, paper      36.2 % (8/8)    33.5 % (8/8)    19.7 % (6/8)    33.1 % (4/8)
+      Magic Formula, none    30.6 % (8/8)    31.5 % (8/8)    24.7 % (6/8)    27.2 % (0/8)
+      Magic Formula, paper   27.7 % (8/8)    26.9 % (7/8)    25.4 % (6/8)    29.3 % (0/8)
+
+  The justification, stated honestly: the offset bank is chosen for being exact on its own
+  family and robust to a slip offset (the estimated speed), which the Burckhardt-tyre row
+  shows -- but that row is circular (the truth is a Burckhardt curve). On the Magic-Formula
+  tyre no model in the study locates lambda* better than 24 % (a model mismatch: the MF curve
+  is flatter around its peak), and the rational LP is somewhat better there (24.7 vs 30.6 %
+  noise-free), though it flags 2 of 8 events; with paper noise every method is at the
+  per-wheel information limit (Cramér-Rao sd 38-518 % of lambda*, evaluate.friction), where
+  the rational LP's lower median (19.7 vs 36.2 %) is within the spread. Median |mu %| of the
+  offset bank noise-free: 0.02 % (Burckhardt), 3.0 % (MF). Optional effective-variance weights
+  (``slip_noise``, ``mu_noise``) for errors in both variables.
 * ``"rls_burckhardt"``: the same bank on the plain Burckhardt model, regressors
   [1 - exp(-th2*lam), -lam] for [th1, th3] (METHODS §E).
 * ``"rls_rational"``: the rational linear parameterisation lam/mu = t0 + t1 lam + t2 lam^2,
@@ -31,6 +47,9 @@ Methods (``method=``):
   multi-started on the th2 grid), then recursive ML (Gauss-Newton RPEM) with projection onto
   th1 in [0.02, 2], th2 in [3, 400], th3 in [0, 1]. The covariance starts at (J^T J)^-1 of the
   ML fit, the RLS form that continues the batch fit (the sd scales it by the residual variance).
+  No slip offset (the book's model): with the estimated speed it finds no peak on every bench
+  surface (noise-free, seed 0: flagged 'no peak' on all four), like ``"rls_burckhardt"``; an
+  offset would make it a 4-parameter ML fit, not done.
 
 Per sample the estimator returns lam*, mu*, their standard deviations (delta method on the
 parameter covariance scaled by the residual variance; for ``"rls"`` plus the spread of lam*,

@@ -26,9 +26,17 @@ both methods and both speed sources are scored from one file. The published figu
 Tables 8.4/8.5 are printed in the notes beside ours.
 
 :func:`lambda_star_bound` gives the Cramér-Rao lower bound on the sd of lambda* that one
-braking event's wheel speed allows (bench logs, Burckhardt tyre): with the paper noise it is
-38-518 % of lambda* on the scored surfaces, which is why the 4 % paper-noise target of issue 5
-is out of reach (``benchmarks/bench_friction.py --bound``).
+braking event of one wheel allows (bench logs, Burckhardt tyre): with the paper noise it is
+38-518 % of lambda* per wheel on the scored surfaces, which is why the 4 % paper-noise target
+of issue 5 is out of reach per wheel (``benchmarks/bench_friction.py --bound``). Pooling the
+four wheels' events on a uniform road (one lambda* shared) would give 3.2 / 9.1 / 11.2 / 331 %
+dry / wet / cobblestone / snow (the reviewer's figures, not re-measured here), so only dry
+asphalt pooled comes under 4 %; the estimator works per wheel.
+
+RML+ML fits the plain Burckhardt curve (no slip offset, as [ST]): with the estimated speed
+(a slip offset of order 0.1 %, e.g. the reference wheels' rolling slip) it finds no peak on
+every bench surface (flagged 'no peak', lambda*_hat the lower bound), as the plain RLS bank
+does; the default RLS carries the offset (friction_peak.py). Said in the table's notes.
 """
 
 from __future__ import annotations
@@ -200,7 +208,14 @@ def evaluate(df: pd.DataFrame, meta: dict) -> list[MetricTable]:
               "format)",
         data=data, kind="friction",
         notes=("lambda % and %lambda_ACT = 100 (lambda*_hat - lambda*)/lambda* at the last "
-               "sample and at the ABS-activation sample; Ts = 5 ms.", *PUBLISHED))]
+               "sample and at the ABS-activation sample (the book's reading: the first sample "
+               "whose slip reaches the constant 0.08, the data continuing; else the bench's ABS "
+               "end, see 'ABS from'); Ts = 5 ms.",
+               "status: 'no peak' / 'implausible' rows are flagged lower bounds (largest slip "
+               "seen, fitted mu there), not estimates of the peak.",
+               "RML+ML has no slip offset: with estimated speed (offset ~0.1 %) it finds no "
+               "peak on every bench surface; RLS (offset model) is the method scored.",
+               *PUBLISHED))]
 
 
 def _why_no_table(df: pd.DataFrame, meta: dict) -> str:
