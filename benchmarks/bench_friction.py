@@ -28,12 +28,12 @@ from contactpatch.estimators import friction_peak as fp
 from contactpatch.tyre.friction import surface
 
 
-def _best_of(fn, repeat=3):
+def _best_of(fn, repeat=3, clock=time.perf_counter):
     best = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
 
 
@@ -79,6 +79,7 @@ def pipeline_real_time() -> None:
     from contactpatch.vehicle.params import load_vehicle
 
     vp = load_vehicle()
+    load0 = os.getloadavg()[0]
     print("2. whole pipeline on a bench straight-braking log, 4 wheels "
           "(speed KF + friction samples + RLS + est_ columns)")
     for rate in (1000.0, 200.0):
@@ -93,12 +94,15 @@ def pipeline_real_time() -> None:
 
         pipeline()
         t = _best_of(pipeline, repeat=9)
+        t_cpu = _best_of(pipeline, repeat=9, clock=time.process_time)
         t_speed = _best_of(lambda df=df: estimate_speed(df, vp), repeat=9)
         print(f"   log at {rate:6.0f} Hz ({duration:.2f} s): speed KF alone "
               f"{duration / t_speed:7.0f}x real time; whole pipeline {duration / t:7.0f}x "
-              f"real time ({1e3 * t:.1f} ms, best of 9; target >= 1000x)")
-    print(f"   load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores "
-          "(shared with other jobs: ratios, not absolute times, are the point)")
+              f"real time ({1e3 * t:.1f} ms wall, best of 9; target >= 1000x); on CPU time "
+              f"{duration / t_cpu:7.0f}x ({1e3 * t_cpu:.1f} ms, less sensitive to the load)")
+    print(f"   load average {load0:.1f} before, {os.getloadavg()[0]:.1f} after, on "
+          f"{os.cpu_count()} cores (shared with other jobs: ratios, not absolute times, are "
+          "the point)")
 
 
 def study() -> None:
