@@ -115,7 +115,11 @@ def _rich_table(mt, cols: list, cells: dict, title: str):
     table = Table(title=Text(title), title_justify="left", box=box.SIMPLE_HEAD)
     for c in cols:  # never narrower than its longest number or word: nothing is cut
         table.add_column(Text(str(c)), justify="left" if _is_label(mt, c) else "right",
-                         overflow="fold", min_width=_min_width(mt, c, cells))
+                         overflow="fold", min_width=_min_width(mt, c, cells),
+                         # nothing to wrap (a number, a one-word label): rich's collapse
+                         # must not pick it, it would re-expand to min_width and overflow
+                         no_wrap=_min_width(mt, c, cells) >= max(
+                             [len(v) for v in cells[c]] + [len(str(c))]))
     for k in range(len(mt.data)):
         table.add_row(*(Text(cells[c][k]) for c in cols))
     return table
