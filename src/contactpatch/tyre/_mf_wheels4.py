@@ -326,7 +326,7 @@ def fx_fy_wheels4_bench(p, t_lo, t_hi, fz, kappa, tan_alpha, vx, mu, buf, fx, fy
         fy[i] = buf[F_FY * _W + i]
 
 
-@njit(**_FLAGS, inline="always")
+@njit(**_FLAGS)
 def bench4_in_buffer(p, t_lo, t_hi, buf, o):
     """The bench's per-stage entry point, all in one array: the work buffer is
     ``buf[o:o + N_WORK]``, the inputs sit in its fields F_FZ..F_MU (``buf[o + field * 4 + i]``,
@@ -370,7 +370,7 @@ EXP_SMALL_MAX = 2.0
 """|x| up to which :func:`exp_small` uses its polynomial (beyond it: ``math.exp``)."""
 
 
-@njit(**_FLAGS, inline="always")
+@njit(**_FLAGS)
 def _exp_poly(x):
     """exp(x) for |x| <= EXP_SMALL_MAX, branch-free: exp(x/4)^4 with the Taylor series of
     exp(y), |y| <= 1/2, to y^15 (truncation 8e-19 relative, Estrin's scheme); the two squarings
@@ -405,7 +405,7 @@ def exp_small(x):
     return math.exp(x)
 
 
-@njit(**_FLAGS, inline="always")
+@njit(**_FLAGS)
 def _atan1(x):
     """``_atan_sel`` with one division: the reduced argument z = num/den selects the numerator
     and the denominator (-1/|x|, (|x|-1)/(|x|+1) or |x|/1), so the result is the same, bit for
@@ -421,7 +421,7 @@ def _atan1(x):
     return r if x >= 0.0 else -r
 
 
-@njit(**_FLAGS, inline="always")
+@njit(**_FLAGS)
 def _sin1(x):
     """``_sin_sel`` (|x| <= pi; the caller flags larger arguments)."""
     ax = abs(x)
@@ -430,7 +430,7 @@ def _sin1(x):
     return s if x >= 0.0 else -s
 
 
-@njit(**_FLAGS, inline="always")
+@njit(**_FLAGS)
 def _cos1(x):
     """``_cos_sel`` (|x| <= pi; the caller flags larger arguments)."""
     return _sin_folded(math.pi / 2.0 - abs(x))
@@ -446,7 +446,7 @@ def bench_case(p):
             and p[P.RVY1] == 0.0 and p[P.RVY2] == 0.0)
 
 
-@njit(**_FLAGS, inline="always")
+@njit(**_FLAGS)
 def _prepass4_bench(p, t_lo, t_hi, buf, o):
     """``_prepass4``'s tan(alpha) path with alpha* on (``bench_case``), branch-free so that it
     vectorises, and exp(PKX3 dfz) from ``_exp_poly`` (a point whose |PKX3 dfz| exceeds
@@ -483,7 +483,7 @@ def _prepass4_bench(p, t_lo, t_hi, buf, o):
         buf[o + 5 * _W + i] = 0.0
 
 
-@njit(**_FLAGS, inline="always")
+@njit(**_FLAGS)
 def _main4_bench(p, buf, o):
     """``_main4`` for ``bench_case(p)`` and gamma = 0 (the fields of ``_prepass4``'s tan path):
     the same formulas with the terms that are exactly zero there left out."""
