@@ -14,6 +14,11 @@ Run: ``python benchmarks/bench_friction.py [--study]``. Prints ratios measured i
    with paper noise on the four scored surfaces, for the default straight braking and for 27
    braking-event designs (pedal ramp, demand, slip-only ABS threshold), and the wheel-speed
    noise level at which 2 sd would be 4 %.
+
+Measured (2 cores, best of 9, load average 0.5 before and after): RLS 2159 events/s (1409x a
+scipy refit per sample, 13.5x one batch fit), RML+ML 1859 events/s; whole pipeline 1151x real
+time on a 200 Hz log (3.7 ms for 4.2 s), 714x on a 1000 Hz log. At load 2.4: 1138x / 720x;
+at load 2.6: 1028x / 696x.
 """
 
 from __future__ import annotations
@@ -98,8 +103,8 @@ def pipeline_real_time() -> None:
         t_speed = _best_of(lambda df=df: estimate_speed(df, vp), repeat=9)
         print(f"   log at {rate:6.0f} Hz ({duration:.2f} s): speed KF alone "
               f"{duration / t_speed:7.0f}x real time; whole pipeline {duration / t:7.0f}x "
-              f"real time ({1e3 * t:.1f} ms wall, best of 9; target >= 1000x); on CPU time "
-              f"{duration / t_cpu:7.0f}x ({1e3 * t_cpu:.1f} ms, less sensitive to the load)")
+              f"real time ({1e3 * t:.1f} ms wall, best of 9; target >= 1000x); on process CPU "
+              f"time {duration / t_cpu:7.0f}x ({1e3 * t_cpu:.1f} ms, all threads summed)")
     print(f"   load average {load0:.1f} before, {os.getloadavg()[0]:.1f} after, on "
           f"{os.cpu_count()} cores (shared with other jobs: ratios, not absolute times, are "
           "the point)")
