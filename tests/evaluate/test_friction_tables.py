@@ -118,7 +118,12 @@ def test_rls_noise_free_rear_wheels_within_five_percent():
                    "lag 0 / 0.02 (the bench's) / 0.04 s, the front -4.4 / +0.5 / +4.1 %; rear "
                    "%lambda_ACT at slip 0.08: 4.1 / 8.5 % dry, 2.3 / 4.8 % wet. Filter "
                    "cut-off 15-60 Hz (4.9 / 2.6 / 3.0 / 4.6 %) and sigma_kappa +-10 % (2.7 / "
-                   "2.6 / 2.8 %) do not remove it; the residual is not located")
+                   "2.6 / 2.8 %) do not remove it. Split (dry, measured v): the estimator's slip "
+                   "equals the SVF of the relaxed slip recomputed on true omega, v, Fz within "
+                   "7e-5, and its mu equals SVF(Fx)/SVF(Fz) within 0.003; the unfiltered "
+                   "recomputed pairs give 1.5 % rear (0.4 % front; they sit within 0.0025 of the "
+                   "Burckhardt curve, a small relaxation-model mismatch with the bench), the "
+                   "filtered pairs 2.5 % (0.8 % front): the short, fast rear ramp magnifies both")
 def test_issue_target_rls_noise_free_rear_wheels_two_percent():
     d = rls(table(wheels=ALL))
     r = d[d["wheel"].isin(REAR)]
