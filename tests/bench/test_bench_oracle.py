@@ -36,14 +36,14 @@ def _f_zoh(t, x, h, u_grid, pv, tp, surf, info, patches, split_y, wx, wy):
     out = np.zeros(N_BUF)
     ws = np.zeros(4, dtype=np.int64)
     _rhs_road(t, x, u_grid[k], pv, tp, surf, info, patches, split_y, wx, wy, ws, dx, out)
-    return dx, out[1]
+    return dx, out[0], out[1]
 
 
 _ORACLE: dict = {}
 
 
 def _oracle(res, rtol=RTOL):
-    """solve_ivp on the same plant with the recorded inputs: (t, ay, solution), memoised."""
+    """solve_ivp on the same plant with the recorded inputs: (t, ay, solution, ax), memoised."""
     key = (id(res), rtol)
     if key not in _ORACLE:
         _ORACLE[key] = (res, _solve(res, rtol))
@@ -60,28 +60,59 @@ def _solve(res, rtol):
     sol = solve_ivp(lambda t, x: _f_zoh(t, x, *args)[0], (0.0, raw.t[-1]), raw.x[0],
                     method="DOP853", t_eval=raw.t, rtol=rtol, atol=rtol * scale)
     assert sol.success, sol.message
-    ay = np.array([_f_zoh(tk, sol.y[:, k], *args)[1] for k, tk in enumerate(raw.t)])
-    return raw.t, ay, sol
+    acc = np.array([_f_zoh(tk, sol.y[:, k], *args)[1:] for k, tk in enumerate(raw.t)])
+    return raw.t, acc[:, 1], sol, acc[:, 0]
 
 
 @pytest.mark.parametrize("name", list(MANOEUVRES))
 def test_rk4_ay_matches_solve_ivp_within_half_percent_of_peak(name, bench_run):
     res = bench_run(name, **_SHORT.get(name, {}))
-    t, ay_ref, _ = _oracle(res)
+    t, ay_ref, _, _ = _oracle(res)
     ay = res.table["true_ay"].to_numpy()
     peak = max(np.abs(ay_ref).max(), 0.05)  # straight runs: ay is ~0, compare at 0.05 m/s^2
     rms = float(np.sqrt(np.mean((ay - ay_ref) ** 2)))
     assert rms < 0.005 * peak, f"{name}: RMS(ay - ay_ivp) = {rms:.3g} m/s^2, peak {peak:.3g}"
 
 
+_STRAIGHT = {"straight-braking": 1e-11, "quasi-static": RTOL, "accel-brake": RTOL}
+"""The straight manoeuvres (ay = 0, so the ay check above says nothing there) and the oracle's
+rtol for each: ABS braking needs 1e-11 (at 1e-7 the oracle's own RMS ax error is 0.10 m/s^2,
+at 1e-9 1.6e-3, at 1e-11 4e-5 m/s^2, measured against each other); the other two are smooth,
+1e-7 leaves the oracle's error (3e-4 m/s^2 on accel-brake, against 1e-9) well below the bound."""
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.slow) if n == "straight-braking" else n for n in _STRAIGHT])
+def test_rk4_ax_vx_and_wheel_spin_match_solve_ivp_on_straight_runs(name, bench_run):
+    """ax RMS error below 0.5 % of peak |ax| (the issue's ay figure), vx within 1 mm/s and
+    wheel spin within 0.05 rad/s (the bounds of the ABS test below), on the straight runs.
+
+    accel-brake starts from rest under drive torque: before the crawl sub-stepping of
+    bench/integrate.py (issue 3, H1) its RK4 step was unstable there (wheel-spin mode ~5e3 /s
+    at h = 1 ms): RMS ax error 0.89 m/s^2 (bound 0.015), vx off 0.069 m/s, wheel spin 0.28 rad/s.
+    """
+    res = bench_run(name, **_SHORT.get(name, {}))
+    _, _, sol, ax_ref = _oracle(res, rtol=_STRAIGHT[name])
+    ax = res.table["true_ax"].to_numpy()
+    peak = np.abs(ax_ref).max()
+    rms = float(np.sqrt(np.mean((ax - ax_ref) ** 2)))
+    err_v = np.abs(res.raw.x[:, 0] - sol.y[0]).max()
+    err_w = np.abs(res.raw.x[:, 3:7] - sol.y[3:7].T).max()
+    assert rms < 0.005 * peak, f"{name}: RMS(ax - ax_ivp) = {rms:.3g} m/s^2, peak {peak:.3g}"
+    assert err_v < 1e-3, f"{name}: max |vx - vx_ivp| = {err_v:.3g} m/s"
+    assert err_w < 0.05, f"{name}: max |omega - omega_ivp| = {err_w:.3g} rad/s"
+
+
 @pytest.mark.slow
 def test_rk4_speed_and_wheel_spin_match_solve_ivp_in_abs_braking(bench_run):
     """ABS braking is the stiffest case (locked wheels): states agree too, not only ay.
 
-    At rtol 1e-7 the oracle's own error reaches 5 mm/s near the stop; at 1e-9 it is 1e-4.
+    Max |vx - vx_ivp| against the oracle at rtol 1e-7 / 1e-9 / 1e-11: 0.03 / 5.2e-4 / 1.3e-5
+    m/s (wheel spin 0.76 / 0.012 / 3.4e-4 rad/s): up to 1e-9 the difference is mostly the
+    oracle's own error, so 1e-11 (+6 s), where what is left is the kernel's.
     """
     res = bench_run("straight-braking")
-    t, _, sol = _oracle(res, rtol=1e-9)
+    t, _, sol, _ = _oracle(res, rtol=1e-11)
     x = res.raw.x
     err_v = np.abs(x[:, 0] - sol.y[0]).max()
     err_w = np.abs(x[:, 3:7] - sol.y[3:7].T).max()

@@ -36,21 +36,32 @@ from contactpatch.bench.controllers import (
     _vdc,
 )
 from contactpatch.bench.road import _wheel_surfaces
+from contactpatch.conventions import V_MIN_SLIP
+from contactpatch.vehicle.loads import _wheel_loads_at
 from contactpatch.vehicle.model import (
+    AXL,
+    AYL,
     N_BUF,
     N_INPUT,
     N_OUT,
     N_STATE,
     OMEGA,
     P_CDA,
+    P_CHI,
     P_FROLL,
     P_G,
+    P_H,
+    P_JW,
+    P_KX_MAX,
     P_LF,
     P_LR,
     P_M,
+    P_RELAX,
     P_RHO,
     P_RW,
     P_TAU_BRAKE,
+    P_TF,
+    P_TR,
     PSI,
     S_LAMSTAR,
     S_MUSTAR,
@@ -58,6 +69,7 @@ from contactpatch.vehicle.model import (
     U_BRAKE,
     U_DELTA,
     U_DRIVE,
+    V_BLEND,
     VX,
     X,
     Y,
@@ -166,6 +178,49 @@ def _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, have_prev, req, omeg
     _abs_axles(ctrl, u, U_BRAKE, active, t, t_first)
 
 
+CRAWL_H_RATE = 1.0
+"""Largest h_inner |lambda| of the wheel-spin mode at crawl (RK4's real-axis limit is 2.79)."""
+CRAWL_MAX_SUB = 64
+"""Most sub-steps per step at crawl."""
+
+
+@njit(cache=True, inline="always")
+def _crawl_substeps(x, delta, pv, wx, wy, h, scratch):
+    """Number of equal RK4 sub-steps for this step [-]: 1 unless a wheel is in the stiff
+    low-speed region (issue 3, H1).
+
+    Below V_BLEND the tyre's slip blends (weight w = 1 - |v_wx|/V_BLEND) into the kinematic
+    slip (omega R - v_wx)/v_g, v_g = max(|v_wx|, V_MIN_SLIP), so the wheel-spin mode has the
+    rate lambda_i = w R^2 K Fz_i / (J v_g) with K = dFx/dkappa per load (P_KX_MAX, an upper
+    estimate): about 5e3 /s for the sedan at rest, beyond RK4's stability at h = 1 ms. The
+    step is split so that (h / n) max lambda_i <= CRAWL_H_RATE. Without relaxation the slip is
+    kinematic at every speed (w = 1). Loads from the lagged accelerations (scratch[10:14]).
+    A cheap bound skips the check above crawl: |v_wx| >= cos(delta) |v_bx| - |sin delta|
+    |v_by| >= (1 - delta^2/2)(|vx| - |r| y_max) - |delta| (|vy| + |r| x_max).
+    """
+    relax = pv[P_RELAX] > 0.5
+    r = x[R_IDX]
+    ymax = 0.5 * max(pv[P_TF], pv[P_TR])
+    xmax = max(pv[P_LF], pv[P_LR])
+    ad = abs(delta)
+    low = (1.0 - 0.5 * ad * ad) * (abs(x[VX]) - abs(r) * ymax) - ad * (abs(x[1]) + abs(r) * xmax)
+    if relax and low > V_BLEND:
+        return 1
+    _wheel_loads_at(x[AXL], x[AYL], pv[P_M], pv[P_LF], pv[P_LR], pv[P_TF], pv[P_TR], pv[P_H],
+                    pv[P_CHI], pv[P_G], scratch, 10)
+    cd, sd = math.cos(delta), math.sin(delta)
+    rw = pv[P_RW]
+    lam = 0.0
+    for i in range(4):
+        c, s = (cd, sd) if i < 2 else (1.0, 0.0)
+        vwx = c * (x[VX] - r * wy[i]) + s * (x[1] + r * wx[i])
+        w = max(0.0, 1.0 - abs(vwx) / V_BLEND) if relax else 1.0
+        vg = max(abs(vwx), V_MIN_SLIP)
+        lam = max(lam, w * rw * rw * pv[P_KX_MAX] * scratch[10 + i] / (pv[P_JW] * vg))
+    n = int(math.ceil(h * lam / CRAWL_H_RATE - 1e-12))
+    return min(max(n, 1), CRAWL_MAX_SUB)
+
+
 @njit(cache=True, nogil=True)
 def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
          steer_t, steer_v, brake_t, brake_v, speed_t, speed_v, path_x, path_y):
@@ -229,41 +284,48 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
         for q in range(N_INPUT):
             u_grid[k, q] = u[q]
         # --- RK4: four stages through one call site (the plant is inlined once); stage 1
-        # evaluates the outputs into ``out``, stages 2-4 use ``scratch``
-        for q in range(N_STATE):
-            acc[q] = 0.0
-        for st in range(4):
-            if st == 0:
-                ts = t
-                for q in range(N_STATE):
-                    xs[q] = x[q]
-            elif st < 3:
-                ts = t + 0.5 * h
-                for q in range(N_STATE):
-                    xs[q] = x[q] + 0.5 * h * dk[q]
-            else:
-                ts = t + h
-                for q in range(N_STATE):
-                    xs[q] = x[q] + h * dk[q]
-            buf = out if st == 0 else scratch
-            _rhs_road(ts, xs, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws, dk, buf,
-                      st == 0)
-            w = 1.0 if (st == 0 or st == 3) else 2.0
+        # evaluates the outputs into ``out``, stages 2-4 use ``scratch``. At crawl the step is
+        # split into n_in equal sub-steps with u held (_crawl_substeps); n_in = 1 elsewhere,
+        # where hh = h and ts0 = t exactly (the same arithmetic as a plain RK4 step)
+        n_in = _crawl_substeps(x, u[U_DELTA], pv, wx, wy, h, scratch)
+        hh = h / n_in
+        for sub in range(n_in):
+            ts0 = t + sub * hh
             for q in range(N_STATE):
-                acc[q] += w * dk[q]
-            if st == 0 and k % n_sub == 0:
-                j = k // n_sub
+                acc[q] = 0.0
+            for st in range(4):
+                if st == 0:
+                    ts = ts0
+                    for q in range(N_STATE):
+                        xs[q] = x[q]
+                elif st < 3:
+                    ts = ts0 + 0.5 * hh
+                    for q in range(N_STATE):
+                        xs[q] = x[q] + 0.5 * hh * dk[q]
+                else:
+                    ts = ts0 + hh
+                    for q in range(N_STATE):
+                        xs[q] = x[q] + hh * dk[q]
+                first = st == 0 and sub == 0
+                buf = out if first else scratch
+                _rhs_road(ts, xs, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws, dk,
+                          buf, first)
+                w = 1.0 if (st == 0 or st == 3) else 2.0
                 for q in range(N_STATE):
-                    rec_x[j, q] = x[q]
-                for q in range(N_INPUT):
-                    rec_u[j, q] = u[q]
-                for q in range(N_OUT):
-                    rec_o[j, q] = out[q]
-                for i in range(4):
-                    rec_abs[j, i] = active[i]
-                    rec_ws[j, i] = ws[i]
-        for q in range(N_STATE):
-            x[q] += h / 6.0 * acc[q]
+                    acc[q] += w * dk[q]
+                if first and k % n_sub == 0:
+                    j = k // n_sub
+                    for q in range(N_STATE):
+                        rec_x[j, q] = x[q]
+                    for q in range(N_INPUT):
+                        rec_u[j, q] = u[q]
+                    for q in range(N_OUT):
+                        rec_o[j, q] = out[q]
+                    for i in range(4):
+                        rec_abs[j, i] = active[i]
+                        rec_ws[j, i] = ws[i]
+            for q in range(N_STATE):
+                x[q] += hh / 6.0 * acc[q]
     return rec_x, rec_u, rec_o, rec_abs, rec_ws, u_grid
 
 

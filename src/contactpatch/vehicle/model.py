@@ -119,7 +119,8 @@ P_BRAKE_UP = 21    # largest rate [N m/s] of brake-torque build-up
 P_BRAKE_DOWN = 22  # largest rate [N m/s] of brake-torque reduction (dump)
 P_TAN_LO, P_TAN_HI = 23, 24   # tan of the .tir's slip-angle limits [-] (_mf_wheels4.tan_limits)
 P_MF_BENCH = 25    # 1: the tyre has _mf_wheels4.bench_case (the specialised 4-wheel MF pass)
-N_PARAM = 26
+P_KX_MAX = 26      # upper estimate of dFx/dkappa per unit load [-] (integrate._crawl_substeps)
+N_PARAM = 27
 
 TYRE_MF, TYRE_BURCKHARDT = 0, 1
 TYRE_MODELS = {"mf": TYRE_MF, "burckhardt": TYRE_BURCKHARDT}
@@ -501,8 +502,33 @@ def pack_params(vehicle, tyre_p, surf, tyre_model="mf", relaxation=True, tau_loa
     tyre_p = np.ascontiguousarray(tyre_p, dtype=float)
     pv[P_TAN_LO], pv[P_TAN_HI] = _mf4.tan_limits(tyre_p)
     pv[P_MF_BENCH] = 1.0 if _mf4.bench_case(tyre_p) else 0.0
+    surf = np.ascontiguousarray(surf, dtype=float)
+    pv[P_KX_MAX] = _slip_stiffness_per_load(tyre_p, surf, tyre_model)
     return PlantParams(pv, np.ascontiguousarray(tyre_p, dtype=float),
                        np.ascontiguousarray(surf, dtype=float))
+
+
+def _slip_stiffness_per_load(tyre_p, surf, tyre_model) -> float:
+    """Upper estimate [-] of the longitudinal slip stiffness per unit load, dFx/dkappa / Fz.
+
+    Sets the sub-stepping of the integrator at crawl (bench/integrate.py ``_crawl_substeps``):
+    below V_BLEND the wheel-spin mode's rate is about w R^2 (dFx/dkappa) / (J v_g).
+    Burckhardt: the slope c1 c2 of mu(lambda) at lambda = 0 (largest over the surfaces). MF:
+    central difference (kappa = +-1e-4) of the library's Fx at 0.25..2.5 FNOMIN on the
+    surfaces' largest friction scale, the largest value, times 1.2 (margin for the slope's
+    growth off kappa = 0 and for loads outside the sampled range).
+    """
+    if TYRE_MODELS[tyre_model] == TYRE_BURCKHARDT:
+        return float(np.max(surf[:, S_C1] * surf[:, S_C2]))
+    fz0 = float(tyre_p[_mf_ix.FNOMIN])
+    mu = float(np.max(surf[:, S_MU]))
+    v = max(10.0, 2.0 * float(tyre_p[_mf_ix.VXLOW]))
+    best = 0.0
+    for f in np.linspace(0.25, 2.5, 10) * fz0:
+        fp = mf_fx_fy(tyre_p, f, 1e-4, 0.0, 0.0, v, mu)[0]
+        fm = mf_fx_fy(tyre_p, f, -1e-4, 0.0, 0.0, v, mu)[0]
+        best = max(best, abs(fp - fm) / 2e-4 / f)
+    return 1.2 * best
 
 
 def plant(t: float, x: np.ndarray, u: np.ndarray, p: PlantParams,
