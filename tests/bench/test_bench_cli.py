@@ -44,6 +44,10 @@ def test_simulate_writes_a_log_table(tmp_path):
     (["simulate", "step-steer", "--vehicle", "bad.toml"], "bad.toml"),
     (["simulate", "step-steer", "--road", "bad.toml"], "bad.toml"),
     (["simulate", "step-steer", "--noise", "loud"], "--noise"),
+    (["simulate", "step-steer", "--rate", "inf"], "--rate must be finite"),
+    (["simulate", "step-steer", "--rate", "nan"], "--rate must be finite"),
+    (["simulate", "step-steer", "--rate", "1e6"], "--rate must be finite"),
+    (["simulate", "step-steer", "--speed-kph", "1e5"], "<= 400 km/h"),
 ])
 def test_user_mistakes_exit_2_with_one_message(tmp_path, monkeypatch, capsys, args, message):
     from contactpatch.cli import main

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -106,10 +107,36 @@ def test_sample_rate_option_decimates_the_same_trajectory(bench_run):
     ({"manoeuvre": "step-steer", "wobble": 3}, "has no option 'wobble'"),
     ({"manoeuvre": "step-steer", "tyre_model": "brush"}, "tyre model"),
     ({"manoeuvre": "step-steer", "tyre": "/no/such.tir"}, "tyre file"),
+    ({"manoeuvre": "step-steer", "speed_kph": 1e5}, "speed must be <= 400 km/h"),
+    ({"manoeuvre": "step-steer", "rate_hz": math.inf}, "rate must be finite"),
+    ({"manoeuvre": "step-steer", "rate_hz": math.nan}, "rate must be finite"),
+    ({"manoeuvre": "step-steer", "rate_hz": 1e6}, "rate must be finite"),
+    ({"manoeuvre": "step-steer", "rate_hz": 0.1}, "rate must be finite"),
+    *[({"manoeuvre": "step-steer", "tau_load": v}, "tau_load must be finite and >= 0.002 s")
+      for v in (0.0, 1e-6, 1e-3, -0.02, math.nan, math.inf)],
+    ({"manoeuvre": "step-steer", "tau_load": "fast"}, "tau_load must be a number"),
 ])
 def test_bad_arguments_raise_input_error(kwargs, message):
     with pytest.raises(InputError, match=message):
         simulate(**kwargs)
+
+
+def test_a_diverged_run_is_refused_naming_the_state_and_the_time(bench_run):
+    """The finiteness check of simulate() (issue 3, L3) on a copy of a run with one NaN."""
+    import dataclasses
+
+    from contactpatch.bench.simulate import _check_finite
+
+    raw = bench_run("step-steer").raw
+    _check_finite(raw)    # the real run passes
+    x = raw.x.copy()
+    x[1500:, 4] = np.nan  # omega_fr from sample 1500 (t = 1.5 s at 1 kHz)
+    with pytest.raises(InputError, match=r"state omega_fr is not finite from t = 1\.5 s"):
+        _check_finite(dataclasses.replace(raw, x=x))
+    out = raw.out.copy()
+    out[-1, 0] = np.inf
+    with pytest.raises(InputError, match=r"output out\[0\] is not finite"):
+        _check_finite(dataclasses.replace(raw, out=out))
 
 
 @pytest.mark.slow

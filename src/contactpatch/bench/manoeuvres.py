@@ -84,10 +84,18 @@ def _opts(options: dict, defaults: dict, name: str) -> dict:
     return out
 
 
+SPEED_MAX_KPH = 400.0
+"""Largest initial/cruise speed [km/h] a manoeuvre accepts: above a road car's top speed (and
+beyond it the tyre data and the drag model are extrapolated far outside their range)."""
+
+
 def _speed(speed_kph, default_kph):
     v = default_kph if speed_kph is None else float(speed_kph)
     if not v > 0.0 or not math.isfinite(v):
         raise InputError(f"speed must be > 0 km/h, got {speed_kph}", channel="speed-kph")
+    if v > SPEED_MAX_KPH:
+        raise InputError(f"speed must be <= {SPEED_MAX_KPH:g} km/h, got {speed_kph}",
+                         channel="speed-kph")
     return v * KPH
 
 

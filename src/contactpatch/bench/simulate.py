@@ -14,6 +14,7 @@ tyre, the surface's closed form.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -180,6 +181,47 @@ def _brake_tau(opts) -> float:
     return tau
 
 
+RATE_MAX_HZ = 10000.0
+"""Largest sample rate [Hz] of a run: ten times the 1 kHz default and about six times the
+highest sensor bandwidth (wheel speeds, 1680 Hz; METHODS §B)."""
+RATE_MIN_HZ = 1.0
+"""Smallest sample rate [Hz] (each sample is split into RK4 steps of at most 1 ms)."""
+TAU_LOAD_MIN = 2e-3
+"""Smallest load-transfer lag tau_load [s]: twice the largest integration step (1 ms), so
+h / tau_load <= 0.5, well inside RK4's real-axis stability limit (2.79) of that mode."""
+
+
+def _tau_load(opts) -> float:
+    tau = opts.get("tau_load", 0.02)
+    try:
+        tau = float(tau)
+    except (TypeError, ValueError):
+        raise InputError(f"tau_load must be a number of seconds, got {tau!r}",
+                         channel="tau_load") from None
+    if not (math.isfinite(tau) and tau >= TAU_LOAD_MIN):
+        raise InputError(f"tau_load must be finite and >= {TAU_LOAD_MIN:g} s (twice the largest "
+                         f"integration step, 1 ms), got {tau}", channel="tau_load")
+    return tau
+
+
+def _check_finite(raw: RunArrays) -> None:
+    """Raise InputError naming the first state or output that is not finite (a diverged run)."""
+    names = {md.VX: "vx", md.VY: "vy", md.R: "yaw rate", md.AXL: "lagged ax",
+             md.AYL: "lagged ay", md.X: "X", md.Y: "Y", md.PSI: "heading"}
+    for i, w in enumerate(WHEELS):
+        names.update({md.OMEGA + i: f"omega_{w}", md.KAPPA + i: f"relaxed kappa_{w}",
+                      md.TANA + i: f"relaxed tan(alpha)_{w}", md.TB + i: f"brake torque_{w}"})
+    for what, arr, label in (("state", raw.x, lambda j: names.get(j, f"x[{j}]")),
+                             ("output", raw.out, lambda j: f"out[{j}]")):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            raise InputError(f"the simulation diverged: {what} {label(int(j))} is not finite "
+                             f"from t = {raw.t[k]:.4g} s ({int(bad.any(axis=1).sum())} of "
+                             f"{arr.shape[0]} samples); check the speed and model options",
+                             channel="simulation")
+
+
 def _split_options(options: dict) -> tuple[dict, dict]:
     model = {k: options.pop(k) for k in list(options) if k in MODEL_OPTIONS}
     return model, options
@@ -202,7 +244,10 @@ def simulate(manoeuvre: str, vehicle=None, tyre=None, road=None, speed_kph=None,
     rolling_resistance (bool), controls ({name: value}, see bench/controllers.py); sensor
     options (bench/sensors.py): bias and quantisation ({channel: value in the channel's
     unit}), lowpass_hz (the output filter in paper mode, default 50; None: off).
-    Raises InputError for an unknown manoeuvre/option, a bad file or a speed <= 0.
+    Raises InputError for an unknown manoeuvre/option, a bad file, a speed <= 0 or above
+    SPEED_MAX_KPH (manoeuvres.py, 400 km/h), a rate outside [RATE_MIN_HZ, RATE_MAX_HZ] (1 Hz,
+    10 kHz), a tau_load that is not finite or below TAU_LOAD_MIN (2 ms), and for a run whose
+    states or outputs are not finite (a diverged run; naming the first such state and time).
     """
     if manoeuvre not in MANOEUVRES:
         raise InputError(f"unknown manoeuvre '{manoeuvre}'; known: {', '.join(MANOEUVRES)}",
@@ -210,8 +255,9 @@ def simulate(manoeuvre: str, vehicle=None, tyre=None, road=None, speed_kph=None,
     if tyre_model not in md.TYRE_MODELS:
         raise InputError(f"tyre model must be 'mf' or 'burckhardt', got '{tyre_model}'",
                          channel="tyre-model")
-    if not rate_hz > 0:
-        raise InputError(f"rate must be > 0 Hz, got {rate_hz}", channel="rate")
+    if not (RATE_MIN_HZ <= float(rate_hz) <= RATE_MAX_HZ):
+        raise InputError(f"rate must be finite, in [{RATE_MIN_HZ:g}, {RATE_MAX_HZ:g}] Hz, got "
+                         f"{rate_hz}", channel="rate")
     opts, man_opts = _split_options(dict(manoeuvre_options))
     veh = _resolve_vehicle(vehicle)
     if not opts.get("drag", True) or not opts.get("rolling_resistance", True):
@@ -233,12 +279,13 @@ def simulate(manoeuvre: str, vehicle=None, tyre=None, road=None, speed_kph=None,
         fz_static.mean()))))
     plant = md.pack_params(veh, tyr.p, surf, tyre_model=tyre_model,
                            relaxation=bool(opts.get("relaxation", True)),
-                           tau_load=float(opts.get("tau_load", 0.02)), c_alpha=c_alpha,
+                           tau_load=_tau_load(opts), c_alpha=c_alpha,
                            aligning=bool(opts.get("aligning", True)),
                            brake_tau=_brake_tau(opts))
     ctrl = _controls(scn, veh, opts)
     x0 = md.initial_state(veh, scn.speed)
     raw = run(x0, scn.duration, float(rate_hz), plant, rd, ctrl, scn.tables())
+    _check_finite(raw)
     sensor_opts = SensorOptions(noise=noise, bias=dict(opts.get("bias", {})),
                                 quantisation=dict(opts.get("quantisation", {})),
                                 lowpass_hz=opts.get("lowpass_hz", LOWPASS_HZ))

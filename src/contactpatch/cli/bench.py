@@ -50,28 +50,31 @@ def register(app: typer.Typer) -> None:
                                                         "vehicle's)."),
         road: str = typer.Option(None, "--road", help="Surface name, friction value or road "
                                                        "TOML."),
-        speed_kph: float = typer.Option(None, "--speed-kph", help="Speed [km/h], > 0."),
+        speed_kph: float = typer.Option(None, "--speed-kph", help="Speed [km/h], > 0 and <= 400."),
         noise: str = typer.Option("none", "--noise", help=_NOISE_HELP),
         preamble: str = typer.Option("none", "--preamble", help=_PREAMBLE_HELP),
         seed: int = typer.Option(0, "--seed", help="Random seed of the sensor noise."),
-        rate: float = typer.Option(1000.0, "--rate", help="Sample rate [Hz]."),
+        rate: float = typer.Option(1000.0, "--rate", help="Sample rate [Hz], 1 to 10000."),
         tyre_model: str = typer.Option("mf", "--tyre-model", help="mf (Magic Formula of the "
                                                                    ".tir) or burckhardt."),
         force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
     ) -> None:
         """Simulate MANOEUVRE on the bench and write the log table to --out."""
-        from contactpatch.bench.simulate import simulate
+        from contactpatch.bench.manoeuvres import SPEED_MAX_KPH
+        from contactpatch.bench.simulate import RATE_MAX_HZ, RATE_MIN_HZ, simulate
         from contactpatch.io.atomic import check_writable
 
-        if speed_kph is not None and not speed_kph > 0:
-            raise InputError(f"--speed-kph must be > 0, got {speed_kph}", channel="speed-kph")
+        if speed_kph is not None and not 0 < speed_kph <= SPEED_MAX_KPH:
+            raise InputError(f"--speed-kph must be > 0 and <= {SPEED_MAX_KPH:g} km/h, got "
+                             f"{speed_kph}", channel="speed-kph")
         if noise not in ("none", "paper"):
             raise InputError(f"--noise must be none or paper, got '{noise}'", channel="noise")
         if preamble not in ("none", "identification"):
             raise InputError(f"--preamble must be none or identification, got '{preamble}'",
                              channel="preamble")
-        if not rate > 0:
-            raise InputError(f"--rate must be > 0 Hz, got {rate}", channel="rate")
+        if not RATE_MIN_HZ <= rate <= RATE_MAX_HZ:
+            raise InputError(f"--rate must be finite, in [{RATE_MIN_HZ:g}, {RATE_MAX_HZ:g}] Hz, "
+                             f"got {rate}", channel="rate")
         if tyre is not None and not tyre.is_file():
             raise InputError("tyre file not found or not readable", file=tyre)
         check_writable(out_file, force)
