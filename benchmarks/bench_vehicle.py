@@ -29,6 +29,11 @@ per 10 s run, 126x -> 238x real time; against the reference workload 6.0 -> 3.2 
 kernel 69x -> 129x. The 500x single-run target is not met on this machine: the four 4-wheel
 MF passes of an RK4 step alone take ~1.8 us of the 2 us budget (--profile).
 
+Crawl sub-stepping (issue 3 H1, bench/integrate.py; the step-steer run never crawls, so this is
+the cost of the bound checked every step): kernel single 10 s run, best of 15, three
+alternating processes each of the previous commit and this one, load 1.0-1.3: 44.14-44.43 ms
+vs 44.40-44.50 ms (+0.3 %, inside the spread of repeated runs).
+
     python benchmarks/bench_vehicle.py [--batch 8] [--mb-seconds 0.5] [--profile]
 """
 

@@ -11,6 +11,11 @@ of the plant (``_rhs_road`` is inlined there once), the driver tables are read w
 (in numba each view costs a reference-count round trip, about 13 ns on the reference machine:
 more than a tyre's arithmetic). The arithmetic of the step is unchanged: the same classic RK4
 with the same stage combination (k1 + 2 k2 + 2 k3 + k4, summed in that order).
+
+Crawl (issue 3, H1): below V_BLEND the wheel-spin mode is stiff (about 5e3 /s for the sedan at
+rest: beyond RK4's stability at 1 ms, so a start from rest under drive torque oscillated); a step
+whose state is there is split into equal RK4 sub-steps with u held (``_crawl_substeps``). Above
+crawl a cheap bound (``_crawl_bound``) keeps one step, with the same arithmetic as before.
 """
 
 from __future__ import annotations
@@ -185,6 +190,15 @@ CRAWL_MAX_SUB = 64
 
 
 @njit(cache=True, inline="always")
+def _crawl_bound(x, delta, relax, ymax, xmax):
+    """True if no wheel can be in the stiff low-speed region (cheap bound, see below)."""
+    r = x[R_IDX]
+    ad = abs(delta)
+    low = (1.0 - 0.5 * ad * ad) * (abs(x[VX]) - abs(r) * ymax) - ad * (abs(x[1]) + abs(r) * xmax)
+    return relax and low > V_BLEND
+
+
+@njit(cache=True)
 def _crawl_substeps(x, delta, pv, wx, wy, h, scratch):
     """Number of equal RK4 sub-steps for this step [-]: 1 unless a wheel is in the stiff
     low-speed region (issue 3, H1).
@@ -195,17 +209,11 @@ def _crawl_substeps(x, delta, pv, wx, wy, h, scratch):
     estimate): about 5e3 /s for the sedan at rest, beyond RK4's stability at h = 1 ms. The
     step is split so that (h / n) max lambda_i <= CRAWL_H_RATE. Without relaxation the slip is
     kinematic at every speed (w = 1). Loads from the lagged accelerations (scratch[10:14]).
-    A cheap bound skips the check above crawl: |v_wx| >= cos(delta) |v_bx| - |sin delta|
-    |v_by| >= (1 - delta^2/2)(|vx| - |r| y_max) - |delta| (|vy| + |r| x_max).
+    The caller skips this above crawl with ``_crawl_bound``: |v_wx| >= cos(delta) |v_bx| -
+    |sin delta| |v_by| >= (1 - delta^2/2)(|vx| - |r| y_max) - |delta| (|vy| + |r| x_max).
     """
     relax = pv[P_RELAX] > 0.5
     r = x[R_IDX]
-    ymax = 0.5 * max(pv[P_TF], pv[P_TR])
-    xmax = max(pv[P_LF], pv[P_LR])
-    ad = abs(delta)
-    low = (1.0 - 0.5 * ad * ad) * (abs(x[VX]) - abs(r) * ymax) - ad * (abs(x[1]) + abs(r) * xmax)
-    if relax and low > V_BLEND:
-        return 1
     _wheel_loads_at(x[AXL], x[AYL], pv[P_M], pv[P_LF], pv[P_LR], pv[P_TF], pv[P_TR], pv[P_H],
                     pv[P_CHI], pv[P_G], scratch, 10)
     cd, sd = math.cos(delta), math.sin(delta)
@@ -259,6 +267,9 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
     req = np.zeros(4)
     t_first = np.array([-1.0])
     cursors = np.zeros(3, dtype=np.int64)      # steer, speed, brake tables
+    relax = pv[P_RELAX] > 0.5
+    ymax = 0.5 * max(pv[P_TF], pv[P_TR])
+    xmax = max(pv[P_LF], pv[P_LR])
     for k in range(n_steps):
         t = k * h
         _wheel_surfaces(road_info, patches, split_y, x[X], x[Y], x[PSI], wx, wy, ws)
@@ -287,8 +298,10 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
         # evaluates the outputs into ``out``, stages 2-4 use ``scratch``. At crawl the step is
         # split into n_in equal sub-steps with u held (_crawl_substeps); n_in = 1 elsewhere,
         # where hh = h and ts0 = t exactly (the same arithmetic as a plain RK4 step)
-        n_in = _crawl_substeps(x, u[U_DELTA], pv, wx, wy, h, scratch)
-        hh = h / n_in
+        n_in = 1
+        if not _crawl_bound(x, u[U_DELTA], relax, ymax, xmax):
+            n_in = _crawl_substeps(x, u[U_DELTA], pv, wx, wy, h, scratch)
+        hh = h if n_in == 1 else h / n_in
         for sub in range(n_in):
             ts0 = t + sub * hh
             for q in range(N_STATE):

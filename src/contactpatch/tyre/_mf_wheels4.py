@@ -361,7 +361,8 @@ def _scalar_flagged(p, buf, o):
 # are known to be zero or unused: G_xa's and G_yk's normalisations cos(C atan(B S_H)) are
 # cos(0) = 1 and divide nothing, and S_Vyk = D_Vyk sin(...) has D_Vyk = 0. With PKY4 = 2 the
 # cornering-stiffness shape has its closed form (no atan). ``_main4_bench`` drops exactly those
-# terms (its results equal ``_main4``'s, bit for bit, wherever ``bench_case`` holds), so the
+# terms (its results equal ``_main4``'s to rounding, <= 1e-15 relative, wherever ``bench_case``
+# holds: the dropped terms change which multiply-adds the compiler fuses, up to 1.8e-11 N), so the
 # vectorised pass evaluates 8 arctangents, 2 sines and 2 cosines per tyre instead of 13, 3 and 4,
 # and its arctangent uses one division instead of two.
 
@@ -438,9 +439,9 @@ def _cos1(x):
 
 @njit(**_FLAGS)
 def bench_case(p):
-    """True if ``_main4_bench`` equals ``_main4`` for this coefficient array at gamma = 0 with
-    tan(alpha) given: MF 5.2 family, alpha* on, PKY4 = 2, RHX1 = RHY1 = RHY2 = 0,
-    RVY1 = RVY2 = 0."""
+    """True if ``_main4_bench`` equals ``_main4`` (to rounding, <= 1e-15 relative) for this
+    coefficient array at gamma = 0 with tan(alpha) given: MF 5.2 family, alpha* on, PKY4 = 2,
+    RHX1 = RHY1 = RHY2 = 0, RVY1 = RVY2 = 0."""
     return (p[P.SW_FAMILY] == 0.0 and p[P.SW_ALPHA_STAR] != 0.0 and p[P.PKY4] == 2.0
             and p[P.RHX1] == 0.0 and p[P.RHY1] == 0.0 and p[P.RHY2] == 0.0
             and p[P.RVY1] == 0.0 and p[P.RVY2] == 0.0)
