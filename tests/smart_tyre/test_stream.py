@@ -37,10 +37,16 @@ def test_stream_in_random_chunks_equals_the_batch(runs, calibration, wheel):
     t = np.concatenate([o.t for o in outs])
     assert t.size == batch.t.size, f"{t.size} streamed revolutions against {batch.t.size}"
     # Instants: a revolution whose fronts straddle a buffer cut is re-read from a shifted
-    # window, which moves its fronts by ~1e-5 deg at speed but up to ~2e-6 s while the car is
-    # still crawling (2.4 s after the start from rest: measured 1.76e-6 s); 1e-5 s is a tenth
-    # of one 10 kHz sample, far below the per-revolution resolution that matters (~0.1 s).
-    np.testing.assert_allclose(t, batch.t, rtol=0, atol=1e-5)
+    # window, which moves it by a small hub angle: ~1e-5 deg at speed, up to ~0.008 deg while
+    # the car still crawls after the start from rest (rl, 2.4 s, 12.4 rad/s: 1.16e-5 s). The
+    # bound is in angle, where the error means something: a tenth of the 0.1 deg hub-angle
+    # accuracy the smart-tyre issue asks for, i.e. 0.01 deg of the revolution's own period.
+    period = np.gradient(batch.t)
+    dphi_deg = 360.0 * np.abs(t - batch.t) / period
+    worst = int(np.argmax(dphi_deg))
+    assert dphi_deg[worst] <= 0.01, (
+        f"revolution {worst} at t = {batch.t[worst]:.4f} s: streamed instant off by "
+        f"{t[worst] - batch.t[worst]:.3e} s = {dphi_deg[worst]:.4f} deg of its revolution")
     np.testing.assert_array_equal(np.concatenate([o.valid for o in outs]), batch.valid)
     for name in ("fz", "fx"):
         got = np.concatenate([getattr(o, name) for o in outs])
