@@ -46,3 +46,12 @@ def test_param_error_parsing():
         {"m": 1.10, "iz": 1.07, "lf": 1.07})
     with pytest.raises(InputError):
         parse_param_error("mass=10%")
+    assert parse_param_error("m=-5%") == pytest.approx({"m": 0.95})
+
+
+@pytest.mark.parametrize("spec", ["m=1.1", "m=+10", "m=abc%", "m=nan%", "m=-100%"])
+def test_param_error_refuses_what_it_would_have_to_guess(spec):
+    """A value without '%' (factor 1.1 or +1.1 %?), a non-number, NaN or <= -100 % (a mass of
+    zero or less) is one clear InputError naming the option, never a silent near-zero error."""
+    with pytest.raises(InputError, match="param-error"):
+        parse_param_error(spec)

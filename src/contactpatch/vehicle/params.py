@@ -16,6 +16,7 @@ The TOML format (see ``vehicle/data/sedan.toml``; the unit is part of every key)
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -179,7 +180,9 @@ def load_vehicle(source: str | Path | None = None) -> VehicleParams:
 def parse_param_error(spec: str) -> dict[str, float]:
     """``"m=+10%,Iz=+7%,Lf=+7%"`` -> ``{"m": 1.10, "iz": 1.07, "lf": 1.07}`` (scale factors).
 
-    Raises :class:`InputError` for an unknown parameter or a malformed percentage.
+    Each value is a percentage and must carry its ``%`` (``m=1.1`` is refused: factor or per
+    cent?). Raises :class:`InputError` for an unknown parameter, a value without ``%``, a malformed
+    or non-finite percentage, or one at or below -100 %.
     """
     out: dict[str, float] = {}
     for part in filter(None, (p.strip() for p in spec.split(","))):
@@ -190,12 +193,25 @@ def parse_param_error(spec: str) -> dict[str, float]:
                 f"--param-error: '{part}' is not of the form m=+10%, Iz=+7% or Lf=+7%",
                 channel="param-error",
             )
-        value = value.strip().rstrip("%")
+        value = value.strip()
+        if not value.endswith("%"):
+            # "m=1.1" could mean a factor of 1.1 or +1.1 %: refuse rather than guess
+            raise InputError(
+                f"--param-error: '{part}': write the error in percent with its sign, "
+                f"e.g. {key}=+10% (a factor of 1.1) or {key}=-5%",
+                channel="param-error",
+            )
         try:
-            out[key] = 1.0 + float(value) / 100.0
+            pct = float(value[:-1])
         except ValueError:
             raise InputError(
                 f"--param-error: '{part}': expected a percentage such as +10%",
                 channel="param-error",
             ) from None
+        if not math.isfinite(pct) or pct <= -100.0:
+            raise InputError(
+                f"--param-error: '{part}': the percentage must be finite and above -100 %",
+                channel="param-error",
+            )
+        out[key] = 1.0 + pct / 100.0
     return out
