@@ -213,3 +213,50 @@ def test_torque_alignment_filter_equals_the_bench_sensor_filter_and_keeps_gaps_m
     got = _sensor_lowpass(b, np.isfinite(b), 1000.0, 50.0)
     assert np.isnan(got[100:110, 2]).all()
     assert np.isfinite(np.delete(got, np.s_[100:110], axis=0)).all()
+
+
+def test_svf_derivative_state_is_the_filtered_derivative_not_a_step_ripple():
+    """The SVF's x' against scipy's continuous-time simulation (lsim, input linear between
+    samples) of the same filter on a smooth signal at 80 Hz and 1 kHz: within 1e-3 of the
+    derivative's peak (a zero-order hold of the input biases x' by (wc dt)^2/12 = 2.1 %
+    there: that bias moved the rear wheels' lambda* by about +1 %), and x within 1e-6."""
+    from scipy import signal
+
+    from contactpatch.estimators.friction_samples import svf
+
+    dt, fc = 1e-3, 80.0
+    t = np.arange(0.0, 1.0, dt)
+    u = 50.0 * t**2 * np.sin(2 * np.pi * 3 * t)
+    wc = 2 * np.pi * fc
+    sys = signal.StateSpace([[0.0, 1.0], [-wc * wc, -np.sqrt(2) * wc]], [[0.0], [wc * wc]],
+                            np.eye(2), np.zeros((2, 1)))
+    _, _, ref = signal.lsim(sys, u, t, X0=[u[0], 0.0])
+    x, dx = svf(u[:, None], fc, dt)
+    du_max = np.abs(np.gradient(u, t)).max()
+    err_dx = np.abs(dx[:, 0] - ref[:, 1]).max() / du_max
+    err_x = np.abs(x[:, 0] - ref[:, 0]).max() / np.abs(u).max()
+    assert err_dx <= 1e-3 and err_x <= 1e-6, (err_dx, err_x)
+
+
+def test_relaxed_slip_follows_solve_ivp_without_a_half_step_lead():
+    """_relaxed_slip against solve_ivp of sigma dk/dt = wR - v - v k on a brake ramp (slip 0 ->
+    0.12 in 0.3 s at 22 m/s, sigma 0.6 m, 1 kHz): within 1e-5 (measured 3.7e-6, the O(dt^2) of
+    the time constant taken at the step's end); the former step-end hold of the steady-state
+    slip led the tyre's slip by half a step: 3.0e-4 here."""
+    from scipy.integrate import solve_ivp
+
+    from contactpatch.estimators.friction_samples import _relaxed_slip
+
+    dt, sigma = 1e-3, 0.6
+    t = np.arange(0.0, 0.4, dt)
+    v = 22.0 - 8.0 * t
+
+    def wr(tt):
+        return (22.0 - 8.0 * tt) * (1.0 - 0.4 * np.clip(tt - 0.05, 0.0, None) ** 1.5 / 0.3**0.5)
+
+    sol = solve_ivp(lambda tt, k: (wr(tt) - (22.0 - 8.0 * tt) - (22.0 - 8.0 * tt) * k) / sigma,
+                    (0.0, t[-1]), [0.0], t_eval=t, rtol=1e-11, atol=1e-13, max_step=dt / 4)
+    k = _relaxed_slip(np.ascontiguousarray(wr(t)[:, None]), np.ascontiguousarray(v[:, None]),
+                      np.full((len(t), 1), sigma), dt)[:, 0]
+    err = np.abs(k - sol.y[0]).max()
+    assert err <= 1e-5, err

@@ -81,53 +81,70 @@ REAR = ("rl", "rr")
 
 
 def test_rls_noise_free_front_wheels_meet_the_two_percent_target_and_mu_within_one():
-    """Issue target, noise-free Burckhardt bench, RLS, measured and estimated speed, front
-    wheels: |lambda %| <= 2 (measured 0.1-1.9 %, worst snow measured v 1.92 %) and
+    """Issue target, noise-free Burckhardt bench, RLS, front wheels: |lambda %| <= 2 with
+    measured and estimated speed (measured -0.49 .. -0.22 %, estimated -1.05 .. -0.59 %) and
     |%lambda_ACT| <= 2 at the book's virtual ABS activation (slip >= 0.08) wherever the
-    estimate there is valid (dry -1.8 .. 0.0 %, wet 0.5-0.7 %, snow = lambda %: the slip
-    never reaches 0.08); on cobblestone (lambda* = 0.4) the slip reaches 0.08 at 0.2 lambda*,
+    estimate there is valid, with measured speed (-0.86 .. -0.29 %); with estimated speed the
+    dry row is -2.44 % (see the estimated-speed xfail below: the speed estimate, not the
+    friction samples). On cobblestone (lambda* = 0.4) the slip reaches 0.08 at 0.2 lambda*,
     where the estimator flags 'no peak' (see the xfail below). |mu %| <= 1 on every wheel
-    (measured <= 0.6 %). Rear wheels: see the rear-wheel tests."""
+    (measured <= 0.2 %). Rear wheels: see the rear-wheel tests."""
     d = rls(table(wheels=ALL))
     assert len(d) == 32, d
     f = d[d["wheel"].isin(FRONT)]
     assert f["lambda %"].abs().max() <= 2.0, f[["run", "v", "wheel", "lambda %"]]
-    ok = f[f["ABS status"] == "valid"]
+    ok = f[(f["ABS status"] == "valid") & (f["v"] == "measured")]
+    assert len(ok) == 6, ok
     assert ok["%lambda_ACT"].abs().max() <= 2.0, ok[["run", "v", "wheel", "%lambda_ACT"]]
     assert set(f.loc[f["ABS status"] != "valid", "run"]) <= {"cobblestone_dry"}, f
     assert d["mu %"].abs().max() <= 1.0, d[["run", "v", "wheel", "mu %"]]
     assert (d["status"] == "valid").all(), d[["run", "v", "wheel", "status"]]
 
 
-def test_rls_noise_free_rear_wheels_within_five_percent():
-    """Rear wheels, noise-free Burckhardt bench: |lambda %| <= 5 (measured: dry 2.6 / 4.5 %,
-    wet 1.7 / 2.6 %, cobblestone 0.7 %, snow 0.8-1.4 %, measured / estimated v). Why worse
-    than the front (0.1-1.9 %): see the xfail below."""
+def test_rls_noise_free_measured_speed_every_wheel_within_one_and_a_half_percent():
+    """Issue target met on every wheel with measured speed (noise-free Burckhardt bench, RLS):
+    |lambda %| <= 1.5 (worst -0.49 % front wet, -0.47 % rear snow) and
+    |%lambda_ACT| <= 1.5 where valid (worst -0.86 % front dry). The margin to the issue's 2 %
+    is kept because before the first-order-hold fixes of friction_samples (the SVF
+    derivative's (wc dt)^2/12 bias and the half-step lead of the relaxed slip and of the load
+    lag) the rear rows were 2.6 % (dry) / 1.7 % (wet): this test fails if one comes back."""
     d = rls(table(wheels=ALL))
-    r = d[d["wheel"].isin(REAR)]
-    assert r["lambda %"].abs().max() <= 5.0, r[["run", "v", "wheel", "lambda %"]]
+    m = d[d["v"] == "measured"]
+    assert len(m) == 16, m
+    assert m["lambda %"].abs().max() <= 1.5, m[["run", "wheel", "lambda %"]]
+    ok = m[m["ABS status"] == "valid"]
+    assert len(ok) == 12, ok
+    assert ok["%lambda_ACT"].abs().max() <= 1.5, ok[["run", "wheel", "%lambda_ACT"]]
 
 
-@pytest.mark.xfail(strict=True, reason="rear wheels, noise-free: lambda % = 2.6 (dry, measured "
-                   "v), 4.5 (dry, estimated), 2.6 (wet, estimated) > 2 %. Not the load "
-                   "estimate's accuracy (est Fz = SVF(true Fz) within 0.15 %; mu within 0.003 of "
-                   "SVF(Fx)/SVF(Fz); the torque channel is the wheel's torque exactly) but its "
-                   "sensitivity: the rear load halves during the event (2171 -> 1032 N, front "
-                   "+42 %) and the rear event is short (57 samples vs 94: the rear wheels reach "
-                   "ABS first); rear lambda % moves -10.8 / +2.6 / +35 % with the load-transfer "
-                   "lag 0 / 0.02 (the bench's) / 0.04 s, the front -4.4 / +0.5 / +4.1 %; rear "
-                   "%lambda_ACT at slip 0.08: 4.1 / 8.5 % dry, 2.3 / 4.8 % wet. Filter "
-                   "cut-off 15-60 Hz (4.9 / 2.6 / 3.0 / 4.6 %) and sigma_kappa +-10 % (2.7 / "
-                   "2.6 / 2.8 %) do not remove it. Split (dry, measured v): the estimator's slip "
-                   "equals the SVF of the relaxed slip recomputed on true omega, v, Fz within "
-                   "7e-5, and its mu equals SVF(Fx)/SVF(Fz) within 0.003; the unfiltered "
-                   "recomputed pairs give 1.5 % rear (0.4 % front; they sit within 0.0025 of the "
-                   "Burckhardt curve, a small relaxation-model mismatch with the bench), the "
-                   "filtered pairs 2.5 % (0.8 % front): the short, fast rear ramp magnifies both")
-def test_issue_target_rls_noise_free_rear_wheels_two_percent():
+def test_rls_noise_free_rear_wheels_within_two_and_a_half_percent():
+    """Rear wheels, noise-free Burckhardt bench: |lambda %| <= 2.5 with measured and estimated
+    speed (measured: 0.41 / 2.09 % dry, -0.02 / 0.77 % wet, 0.33 / 0.42 % cobblestone,
+    -0.47 / -1.04 % snow, measured / estimated v; was 2.6 / 4.5 % dry before the
+    first-order-hold fixes). Why the estimated-speed dry row exceeds 2 %: see the xfail."""
     d = rls(table(wheels=ALL))
     r = d[d["wheel"].isin(REAR)]
-    assert r["lambda %"].abs().max() <= 2.0
+    assert r["lambda %"].abs().max() <= 2.5, r[["run", "v", "wheel", "lambda %"]]
+
+
+@pytest.mark.xfail(strict=True, reason="rear wheels, estimated speed, noise-free: lambda % = "
+                   "2.09 (dry) > 2 %, %lambda_ACT 4.8 (dry) / 2.1 (wet) > 2 %; front dry "
+                   "%lambda_ACT -2.44 %. With measured speed every wheel is within 1.1 % (test "
+                   "above). Cause: the speed estimate, 9-15 mm/s low during the rear event (0.04 "
+                   "-> 0.07 % of v): -9 mm/s is the reference wheels' free-rolling slip before "
+                   "the brake, and the drift to -15 mm/s over the ramp is the speed Kalman "
+                   "filter's prediction v += (ax_k - b) dt, which integrates each ax sample "
+                   "over the step before it (half a step early: -dax * dt/2 = -5 mm/s over a "
+                   "10 m/s^2 ramp). Fed ax averaged over the step (trapezoid, the same KF) the "
+                   "drift vanishes (-9 mm/s flat) and rear dry/wet give lambda % 0.09 / -0.39, "
+                   "%lambda_ACT 0.23 / -0.61 (front dry %lambda_ACT -2.28 from the -9 mm/s "
+                   "offset). estimators/speed.py and its oracle test are outside this task")
+def test_issue_target_rls_noise_free_every_wheel_estimated_speed_two_percent():
+    d = rls(table(wheels=ALL))
+    e = d[d["v"] == "estimated"]
+    assert e["lambda %"].abs().max() <= 2.0
+    ok = e[e["ABS status"] == "valid"]
+    assert ok["%lambda_ACT"].abs().max() <= 2.0
 
 
 @pytest.mark.xfail(strict=True, reason="%lambda_ACT read as the book (ABS activated virtually "

@@ -26,7 +26,8 @@ Every signal (omega, torques, v, ax, ay, yaw rate) passes the SAME causal 2nd-or
 Butterworth state-variable filter ``x'' = wc^2 (u - x) - sqrt(2) wc x'`` (METHODS §B) before it
 is combined, so lam and mu share one delay; its state ``x'`` supplies domega. The filter is also
 the anti-alias filter of the decimation to ``rate_hz`` (200 Hz, Ts = 5 ms as the book).
-The filter here is a small exact zero-order-hold discretisation of that SVF with cached
+The filter here is a small exact first-order-hold discretisation of that SVF (input linear
+between samples: a zero-order hold biases x' by (wc dt)^2/12, see :func:`svf_matrices`) with cached
 coefficients (the shared ``estimators/svf.py`` computes its coefficients per channel and call,
 which cost 4x the whole friction pipeline on a 4 s log).
 
@@ -203,9 +204,14 @@ def compute_samples(
     if opt.load_lag_s > 0.0:
         from scipy.signal import lfilter
 
+        # exact for an input linear between samples (first-order hold), as the SVF: the
+        # one-tap form (1 - a) x_k holds x_k over the step before it, a lag 0.5 ms short of the
+        # bench's continuous one (-0.15 % on the falling rear load)
         a = np.exp(-dt / opt.load_lag_s)
+        c = opt.load_lag_s / dt * (1.0 - a)
+        b1, b0 = 1.0 - c, c - a
         lag = xf[:, 13:15].copy()
-        lag = lfilter([1.0 - a], [1.0, -a], lag, axis=0, zi=a * lag[:1])[0]
+        lag = lfilter([b1, b0], [1.0, -a], lag, axis=0, zi=(b0 + a) * lag[:1])[0]
         xf[:, 13:15] = lag
         axf, ayf = xf[idx, 13], xf[idx, 14]
     if opt.relaxation:
@@ -311,25 +317,37 @@ def _hold_last(a: np.ndarray) -> np.ndarray:
 
 
 @lru_cache(maxsize=16)
-def svf_matrices(fc_hz: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact ZOH discretisation (Ad 2x2, Bd 2) of ``x'' = wc^2 (u - x) - sqrt(2) wc x'``.
+def svf_matrices(fc_hz: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact first-order-hold discretisation (Ad 2x2, B0 2, B1 2) of
+    ``x'' = wc^2 (u - x) - sqrt(2) wc x'``: ``s_k = Ad s_{k-1} + B0 u_{k-1} + B1 u_k`` for an
+    input linear between its samples.
 
     State [x, x']; fc_hz: cut-off [Hz]; dt: step [s]. Unit DC gain, Butterworth poles.
-    """
+    Why not a zero-order hold: the derivative state x' of a held (staircase) input carries a
+    ripple of the steps sampled at one phase, a bias of about (wc dt)^2/12 of the derivative
+    (+0.2 % at 25 Hz, +2 % at 80 Hz and 1 kHz); in the friction sample J*domega/(R*Fz) this
+    biased mu by up to 0.001 at the end of the bench's rear brake ramp (Fz ~ 1 kN), where it
+    moved lambda* by about +1 %. With the linear hold x' is the filtered derivative to
+    O(dt^2)."""
     from scipy.linalg import expm
 
     wc = 2.0 * math.pi * fc_hz
-    m = np.zeros((3, 3))
+    m = np.zeros((4, 4))
     m[:2, :2] = np.array([[0.0, 1.0], [-wc * wc, -math.sqrt(2.0) * wc]]) * dt
     m[1, 2] = wc * wc * dt
+    m[2, 3] = 1.0
     e = expm(m)
-    return np.ascontiguousarray(e[:2, :2]), np.ascontiguousarray(e[:2, 2])
+    g1, g2 = e[:2, 2], e[:2, 3]         # response to a held input and to a unit ramp (per step)
+    return (np.ascontiguousarray(e[:2, :2]), np.ascontiguousarray(g1 - g2),
+            np.ascontiguousarray(g2))
 
 
 @njit(cache=True, error_model="numpy")
-def _svf(u, ad, bd):
+def _svf(u, ad, b0v, b1v):
     """Filter the columns of u (n, c): (x, dx), each channel started at rest on its first finite
-    value; a non-finite input holds the channel's state (x, dx repeat their last values).
+    value, the input linear between consecutive finite samples (first-order hold); a non-finite
+    input holds the channel's state (x, dx repeat their last values) and the ramp after the gap
+    starts from the last finite value.
 
     Row-major loop (channels inner): the (n, c) arrays are walked in memory order."""
     n, c = u.shape
@@ -337,13 +355,16 @@ def _svf(u, ad, bd):
     dx = np.empty((n, c))
     s0 = np.empty(c)
     s1 = np.zeros(c)
+    prev = np.empty(c)
     for j in range(c):
         s0[j] = 0.0
         for i in range(n):
             if math.isfinite(u[i, j]):
                 s0[j] = u[i, j]
                 break
-    a00, a01, a10, a11, b0, b1 = ad[0, 0], ad[0, 1], ad[1, 0], ad[1, 1], bd[0], bd[1]
+        prev[j] = s0[j]
+    a00, a01, a10, a11 = ad[0, 0], ad[0, 1], ad[1, 0], ad[1, 1]
+    p0, p1, q0, q1 = b0v[0], b0v[1], b1v[0], b1v[1]
     for i in range(n):
         for j in range(c):
             uu = u[i, j]
@@ -351,10 +372,12 @@ def _svf(u, ad, bd):
                 x[i, j] = s0[j]
                 dx[i, j] = s1[j]
                 continue
-            n0 = a00 * s0[j] + a01 * s1[j] + b0 * uu
-            n1 = a10 * s0[j] + a11 * s1[j] + b1 * uu
+            up = prev[j]
+            n0 = a00 * s0[j] + a01 * s1[j] + p0 * up + q0 * uu
+            n1 = a10 * s0[j] + a11 * s1[j] + p1 * up + q1 * uu
             s0[j] = n0
             s1[j] = n1
+            prev[j] = uu
             x[i, j] = n0
             dx[i, j] = n1
     return x, dx
@@ -362,9 +385,9 @@ def _svf(u, ad, bd):
 
 def svf(u: np.ndarray, fc_hz: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """State-variable filter of the columns of ``u`` (n, c): (filtered [unit of u],
-    derivative [unit/s])."""
-    ad, bd = svf_matrices(float(fc_hz), float(dt))
-    return _svf(np.ascontiguousarray(u, dtype=float), ad, bd)
+    derivative [unit/s]); the input is taken linear between samples (:func:`svf_matrices`)."""
+    ad, b0, b1 = svf_matrices(float(fc_hz), float(dt))
+    return _svf(np.ascontiguousarray(u, dtype=float), ad, b0, b1)
 
 
 _SIGMA_CACHE: dict = {}
@@ -385,17 +408,26 @@ def _sigma_table(vp: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
 
 @njit(cache=True, error_model="numpy")
 def _relaxed_slip(wr, vw, sigma, dt):
-    """ISO-W kappa of sigma dk/dt = wr - vw - max(|vw|, 1) k, exact for inputs held per step."""
+    """ISO-W kappa of sigma dk/dt = wr - vw - max(|vw|, 1) k: per step the time constant
+    sigma/v_g of the step's end and the steady-state slip linear between the samples (exact
+    first-order hold; holding the step's end value over the step, the former form, makes the
+    relaxed slip lead the tyre's by half a step)."""
     n, c = wr.shape
     out = np.empty((n, c))
     k = np.empty(c)
+    prev = np.empty(c)
     for j in range(c):
         k[j] = (wr[0, j] - vw[0, j]) / max(abs(vw[0, j]), 1.0)
+        prev[j] = k[j]
     for i in range(n):
         for j in range(c):
             vg = max(abs(vw[i, j]), 1.0)
             kss = (wr[i, j] - vw[i, j]) / vg
-            k[j] = kss + (k[j] - kss) * np.exp(-vg * dt / sigma[i, j])
+            r = vg * dt / sigma[i, j]
+            e = np.exp(-r)
+            g = (1.0 - e) / r if r > 1e-12 else 1.0 - 0.5 * r
+            k[j] = e * k[j] + (g - e) * prev[j] + (1.0 - g) * kss
+            prev[j] = kss
             out[i, j] = k[j]
     return out
 
