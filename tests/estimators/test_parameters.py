@@ -122,3 +122,63 @@ def test_lag_filter_kernel_matches_scipy_lfilter_at_constant_speed():
     expected, _ = lfilter([1 - a], [1, -a], x, zi=[a * x[0]])
     got = _lag_filter(u, sigma, dt)(x)
     assert np.allclose(got, expected, rtol=0, atol=1e-12), np.abs(got - expected).max()
+
+
+def test_residual_scale_matches_ar1_variance_inflation():
+    """residual_scale on AR(1) residuals e_k = a e_{k-1} + w_k (phi = 0, so y is the residual):
+    n / n_eff must approach the AR(1) long-run factor (1 + a) / (1 - a) = 19 for a = 0.9, and
+    k^2 = s^2/sigma^2 * 19 with s^2 = sigma_w^2/(1 - a^2). 200 000 samples: the sampling
+    error of the summed autocorrelation is a few per cent, 10 % is the bound."""
+    from scipy.signal import lfilter as _lf
+
+    from contactpatch.estimators.parameters import residual_scale
+
+    rng = np.random.default_rng(1)
+    a, n = 0.9, 200_000
+    e = _lf([1.0], [1.0, -a], rng.normal(0.0, 1.0, n))
+    k, s, n_eff = residual_scale(e, np.zeros((n, 1)), np.ones(n, bool), [0.0], 1.0)
+    ratio = n / n_eff
+    assert abs(ratio / ((1 + a) / (1 - a)) - 1) < 0.10, ratio
+    assert abs(s**2 / (1 / (1 - a**2)) - 1) < 0.05, s
+    assert k == pytest.approx(math.sqrt(s**2 * ratio), rel=1e-12)
+
+
+def test_change_beyond_max_change_from_belief_keeps_belief_with_note(car, oracle_log):
+    """A belief 40 % heavier than the car: the (correct, noise-free) mass fit is -29 % from the
+    belief, beyond max_change 25 %: the belief is kept and the note names mass and the change."""
+    believed = car.perturbed(m=1.40)
+    ident = identify_parameters(oracle_log, believed)
+    assert ident.m == believed.m, ident.m
+    assert any(n.startswith("mass") and "from the belief" in n for n in ident.notes), ident.notes
+
+
+NOISE_SEEDS = (0, 3)
+NOISE_BOUND = 5.0
+"""|error| % of truth an identified value may have under paper noise without a note."""
+
+
+@pytest.fixture(scope="module")
+def noisy_preambles():
+    """The bench's step-steer with its identification preamble and the paper's sensor noise,
+    seeds 0 and 3 (shared by the tests below)."""
+    sim = pytest.importorskip("contactpatch.bench.simulate")
+    return {seed: sim.simulate("step-steer", noise="paper", seed=seed,
+                               preamble="identification").table for seed in NOISE_SEEDS}
+
+
+@pytest.mark.parametrize("seed", NOISE_SEEDS)
+def test_paper_noise_identification_is_within_5_percent_or_keeps_belief_with_note(
+        car, noisy_preambles, seed):
+    """Under paper noise the fit of m, Iz, Lf was 9-38 % off with no note (issue 4 review).
+    Each parameter must now be within NOISE_BOUND of truth, or keep its belief exactly with a
+    note naming it: never silently wrong."""
+    believed = car.perturbed(m=1.10, iz=1.07, lf=1.07)
+    ident = identify_parameters(noisy_preambles[seed], believed)
+    for key, prefix in (("m", "mass"), ("iz", "Iz"), ("lf", "Lf")):
+        got, true, bel = getattr(ident, key), getattr(car, key), getattr(believed, key)
+        err = 100 * (got / true - 1)
+        noted = [n for n in ident.notes if n.startswith(prefix)]
+        if noted:
+            assert got == bel, (key, got, bel, noted)
+        else:
+            assert abs(err) <= NOISE_BOUND, (key, f"{err:+.1f} % with no note", ident.notes)

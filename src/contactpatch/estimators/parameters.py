@@ -92,8 +92,13 @@ class IdentificationConfig:
     step; sigma_*: measurement standard deviations [N, N, N m] (they set the RLS weight against
     the prior); relaxation: model the tyres' lateral relaxation (first-order lag sigma/u);
     saturation: cubic axle-force terms in D2/D3 (onset of saturation, see the module notes);
-    max_sd: a parameter is accepted only if its standard deviation (RLS P with those sigmas)
-    is below this fraction of its scale (m, wheelbase, Iz)."""
+    max_sd: a parameter is accepted only if its standard deviation is below this fraction of
+    its scale (m, wheelbase, Iz); the sd is the RLS P with those sigmas, scaled up (never down)
+    by :func:`residual_scale`, i.e. by the actual residuals inflated for their autocorrelation;
+    max_sd_iz: the same bound for Iz, a second-stage fit on D2's model: its smooth model-error
+    residuals (n_eff of a few samples) give an sd of ~2 % noise-free, beside errors below 3 %;
+    max_change: an identified value more than this fraction away from the belief is
+    implausible (the beliefs are expected within ~10 %) and keeps the belief, with a note."""
 
     t0: float = 0.0
     window: float = 4.0
@@ -102,6 +107,8 @@ class IdentificationConfig:
     relaxation: bool = True
     saturation: bool = True
     max_sd: float = 0.02
+    max_sd_iz: float = 0.03
+    max_change: float = 0.25
     sigma_mass: float = 200.0
     sigma_lat: float = 100.0
     sigma_yaw: float = 200.0
@@ -143,6 +150,29 @@ def _rls_fit(y, phi, mask, theta0, p0, sigma, dt):
            np.empty(n_samples), np.empty(n_samples, dtype=np.bool_)]
     _rls_run(st.a, st.p, ys, ws, RLSConfig(mode="fixed", dt=dt, lam_fixed=0.0).params(), *out)
     return st.a, st.p
+
+
+def residual_scale(y, phi, mask, theta, sigma):
+    """Factor k [-] by which the fixed-sigma covariance of :func:`_rls_fit` understates the
+    actual one: ``k^2 = (s^2 / sigma^2) (n / n_eff)`` with s^2 the mean square of the gated
+    residuals ``y - phi theta`` and ``n / n_eff = 1 + 2 sum_k rho_k`` from their
+    autocorrelation rho_k (summed up to the first non-positive lag; the gated samples taken as
+    one sequence). Returns (k, s [unit of y], n_eff). Scaling by rho_e alone is conservative
+    for regressors slower than the residuals (the exact factor is sum rho_e rho_phi)."""
+    e = (y - phi @ np.asarray(theta, float))[mask]
+    n = e.size
+    if n < 2:
+        return float("inf"), float("nan"), 0.0
+    s2 = float(np.mean(e * e))
+    if s2 <= 0.0:
+        return 0.0, 0.0, float(n)
+    f = np.fft.rfft(e - e.mean(), 2 * n)
+    ac = np.fft.irfft(f * np.conj(f))[:n]
+    rho = ac / ac[0]
+    nonpos = np.nonzero(rho[1:] <= 0.0)[0]
+    last = int(nonpos[0]) + 1 if nonpos.size else n
+    ratio = max(1.0, 1.0 + 2.0 * float(rho[1:last].sum()))
+    return math.sqrt(s2 / sigma**2 * ratio), math.sqrt(s2), n / ratio
 
 
 def _signals(df: pd.DataFrame, vehicle: VehicleParams, dt: float) -> dict:
@@ -192,13 +222,20 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
     if samples["mass"] >= config.min_samples:
         th, cov = _rls_fit(y1, phi1, straight, [p.m, 0.0], np.diag([500.0**2, 200.0**2]),
                            config.sigma_mass, dt)
-        if math.sqrt(cov[0, 0]) > config.max_sd * p.m:
-            notes.append(f"mass: not excited (sd {math.sqrt(cov[0, 0]):.0f} kg; needs "
-                         "straight running at two or more a_x levels), believed value kept")
-        elif 0.3 * p.m < th[0] < 3.0 * p.m:
-            m_hat, f_res = float(th[0]), float(th[1])
-        else:
+        k, res, _ = residual_scale(y1, phi1, straight, th, config.sigma_mass)
+        sd = math.sqrt(cov[0, 0]) * max(k, 1.0)
+        if not sd <= config.max_sd * p.m:
+            why = (f"residual rms {res:.0f} N vs sigma {config.sigma_mass:.0f} N" if k > 1
+                   else "needs straight running at two or more a_x levels")
+            notes.append(f"mass: sd {sd:.0f} kg > {config.max_sd:.0%} of {p.m:.0f} kg ({why}; "
+                         f"fit {th[0]:.0f} kg), believed value kept")
+        elif not 0.3 * p.m < th[0] < 3.0 * p.m:
             notes.append(f"mass: fit {th[0]:.0f} kg out of range, believed value kept")
+        elif abs(th[0] / p.m - 1.0) > config.max_change:
+            notes.append(f"mass: fit {th[0]:.0f} kg is {th[0] / p.m - 1:+.0%} from the belief "
+                         f"{p.m:.0f} kg (> {config.max_change:.0%}), believed value kept")
+        else:
+            m_hat, f_res = float(th[0]), float(th[1])
     else:
         notes.append(f"mass: {samples['mass']} straight-running samples, believed value kept")
 
@@ -246,7 +283,8 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
             th, cov = _rls_fit(y2, phi2, lin, [1e5, 1e5, 0.0] + [0.0] * (nth - 3),
                                np.eye(nth) * P0_LATERAL * np.array([1, 1, 1, 1e6, 1e6][:nth]),
                                config.sigma_lat, dt)
-            cov = cov[:3, :3]
+            k_lat, res_lat, _ = residual_scale(y2, phi2, lin, th, config.sigma_lat)
+            cov = cov[:3, :3] * max(k_lat, 1.0) ** 2
             cf, cr, d = (float(v) for v in th[:3])
             ef, er = (float(th[3]), float(th[4])) if nth == 5 else (0.0, 0.0)
             lf_try = (d + cr * big_l) / (cf + cr) if cf + cr > 0 else float("nan")
@@ -255,13 +293,19 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
         grad = np.array([-lf_try, big_l - lf_try, 1.0]) / (cf + cr)
         sd_lf = math.sqrt(max(float(grad @ cov @ grad), 0.0))
         if not sd_lf < config.max_sd * big_l:
-            notes.append(f"Lf: not excited (sd {sd_lf:.3f} m; needs steering with two or more "
-                         "frequencies in the linear range), believed value kept")
-        elif cf > 0 and cr > 0 and 0.15 * big_l < lf_try < 0.85 * big_l:
-            lf_hat = lf_try
-        else:
+            why = (f"residual rms {res_lat:.0f} N vs sigma {config.sigma_lat:.0f} N"
+                   if k_lat > 1 else "needs steering with two or more frequencies in the "
+                   "linear range")
+            notes.append(f"Lf: sd {sd_lf:.3f} m > {config.max_sd:.0%} of the wheelbase ({why}; "
+                         f"fit {lf_try:.3f} m), believed value kept")
+        elif not (cf > 0 and cr > 0 and 0.15 * big_l < lf_try < 0.85 * big_l):
             notes.append(f"Lf: fit Cf={cf:.0f}, Cr={cr:.0f}, Lf={lf_try:.3f} m not physical, "
                          "believed value kept")
+        elif abs(lf_try / p.lf - 1.0) > config.max_change:
+            notes.append(f"Lf: fit {lf_try:.3f} m is {lf_try / p.lf - 1:+.0%} from the belief "
+                         f"{p.lf:.3f} m (> {config.max_change:.0%}), believed value kept")
+        else:
+            lf_hat = lf_try
     else:
         notes.append(f"Lf: {samples['lateral']} steered linear-range samples, believed kept")
 
@@ -279,15 +323,24 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
               + lf_hat * (fx[:, 0] + fx[:, 1]) * sn)
         y3 = lf_hat * fyf - lr_hat * fyr + _highpass(mx, dt, leak)
         samples["yaw"] = samples["lateral"]
-        th, cov = _rls_fit(y3, _highpass(s["r_dot"], dt, leak)[:, None], lin, [p.iz],
-                           np.array([[(0.5 * p.iz) ** 2]]), config.sigma_yaw, dt)
-        if math.sqrt(cov[0, 0]) > config.max_sd * p.iz:
-            notes.append(f"Iz: not excited (sd {math.sqrt(cov[0, 0]):.0f} kg m^2), believed "
-                         "value kept")
-        elif 0.3 * p.iz < th[0] < 3.0 * p.iz:
-            iz_hat = float(th[0])
-        else:
+        phi3 = _highpass(s["r_dot"], dt, leak)[:, None]
+        th, cov = _rls_fit(y3, phi3, lin, [p.iz], np.array([[(0.5 * p.iz) ** 2]]),
+                           config.sigma_yaw, dt)
+        k, res, _ = residual_scale(y3, phi3, lin, th, config.sigma_yaw)
+        sd = math.sqrt(cov[0, 0]) * max(k, 1.0)
+        if not sd <= config.max_sd_iz * p.iz:
+            why = (f"residual rms {res:.0f} N m vs sigma {config.sigma_yaw:.0f} N m" if k > 1
+                   else "not excited")
+            notes.append(f"Iz: sd {sd:.0f} kg m^2 > {config.max_sd_iz:.0%} of {p.iz:.0f} kg m^2 "
+                         f"({why}; fit {th[0]:.0f} kg m^2), believed value kept")
+        elif not 0.3 * p.iz < th[0] < 3.0 * p.iz:
             notes.append(f"Iz: fit {th[0]:.0f} kg m^2 out of range, believed value kept")
+        elif abs(th[0] / p.iz - 1.0) > config.max_change:
+            notes.append(f"Iz: fit {th[0]:.0f} kg m^2 is {th[0] / p.iz - 1:+.0%} from the "
+                         f"belief {p.iz:.0f} kg m^2 (> {config.max_change:.0%}), believed "
+                         "value kept")
+        else:
+            iz_hat = float(th[0])
     else:
         samples["yaw"] = 0
         notes.append("Iz: needs the lateral model of D2, believed value kept")
