@@ -226,7 +226,7 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
         sd = math.sqrt(cov[0, 0]) * max(k, 1.0)
         if not sd <= config.max_sd * p.m:
             why = (f"residual rms {res:.0f} N vs sigma {config.sigma_mass:.0f} N" if k > 1
-                   else "needs straight running at two or more a_x levels")
+                   else "not excited: needs straight running at two or more a_x levels")
             notes.append(f"mass: sd {sd:.0f} kg > {config.max_sd:.0%} of {p.m:.0f} kg ({why}; "
                          f"fit {th[0]:.0f} kg), believed value kept")
         elif not 0.3 * p.m < th[0] < 3.0 * p.m:
@@ -294,8 +294,8 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
         sd_lf = math.sqrt(max(float(grad @ cov @ grad), 0.0))
         if not sd_lf < config.max_sd * big_l:
             why = (f"residual rms {res_lat:.0f} N vs sigma {config.sigma_lat:.0f} N"
-                   if k_lat > 1 else "needs steering with two or more frequencies in the "
-                   "linear range")
+                   if k_lat > 1 else "not excited: needs steering with two or more "
+                   "frequencies in the linear range")
             notes.append(f"Lf: sd {sd_lf:.3f} m > {config.max_sd:.0%} of the wheelbase ({why}; "
                          f"fit {lf_try:.3f} m), believed value kept")
         elif not (cf > 0 and cr > 0 and 0.15 * big_l < lf_try < 0.85 * big_l):
