@@ -22,20 +22,20 @@ Methods (``method=``):
   speed, FL, seed 0; flagged rows count with their lower bound; valid rows in brackets):
 
       tyre, noise            offset bank     plain bank      rational LP     RML+ML
-      Burckhardt, none       0.7 % (8/8)     16.3 % (4/8)    12.6 % (6/8)    28.4 % (3/8)
-      Burckhardt, paper      36.2 % (8/8)    33.5 % (8/8)    19.7 % (6/8)    33.1 % (4/8)
-      Magic Formula, none    30.6 % (8/8)    31.5 % (8/8)    24.7 % (6/8)    27.2 % (0/8)
-      Magic Formula, paper   27.7 % (8/8)    26.9 % (7/8)    25.4 % (6/8)    29.3 % (0/8)
+      Burckhardt, none       0.5 % (8/8)     15.4 % (4/8)    12.5 % (6/8)    30.8 % (2/8)
+      Burckhardt, paper      35.8 % (8/8)    33.8 % (8/8)    19.6 % (6/8)    33.7 % (1/8)
+      Magic Formula, none    31.1 % (8/8)    31.7 % (8/8)    24.7 % (6/8)    27.8 % (0/8)
+      Magic Formula, paper   26.0 % (8/8)    27.2 % (7/8)    25.6 % (6/8)    29.8 % (0/8)
 
   The justification, stated honestly: the offset bank is chosen for being exact on its own
   family and robust to a slip offset (the estimated speed), which the Burckhardt-tyre row
   shows -- but that row is circular (the truth is a Burckhardt curve). On the Magic-Formula
   tyre no model in the study locates lambda* better than 24 % (a model mismatch: the MF curve
-  is flatter around its peak), and the rational LP is somewhat better there (24.7 vs 30.6 %
+  is flatter around its peak), and the rational LP is somewhat better there (24.7 vs 31.1 %
   noise-free), though it flags 2 of 8 events; with paper noise every method is at the
   per-wheel information limit (Cramér-Rao sd 38-518 % of lambda*, evaluate.friction), where
-  the rational LP's lower median (19.7 vs 36.2 %) is within the spread. Median |mu %| of the
-  offset bank noise-free: 0.02 % (Burckhardt), 3.0 % (MF). Optional effective-variance weights
+  the rational LP's lower median (19.6 vs 35.8 %) is within the spread. Median |mu %| of the
+  offset bank noise-free: 0.04 % (Burckhardt), 3.0 % (MF). Optional effective-variance weights
   (``slip_noise``, ``mu_noise``) for errors in both variables.
 * ``"rls_burckhardt"``: the same bank on the plain Burckhardt model, regressors
   [1 - exp(-th2*lam), -lam] for [th1, th3] (METHODS §E).
