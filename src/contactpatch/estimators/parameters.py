@@ -42,7 +42,16 @@ METHODS.md §D, each a recursive least-squares fit (no forgetting, mu = 1) run o
 
 Signals are those of the force estimator (same state-variable filter). A step without enough
 excitation (fewer than ``min_samples`` gated samples, or a result outside its physical range)
-keeps the believed value and says so in ``notes``. Units SI; frames ISO 8855.
+keeps the believed value and says so in ``notes``. So does a fit whose sd from the actual
+residuals (:func:`residual_scale`: rms over sigma, inflated by sqrt(n/n_eff) for their
+autocorrelation) is above ``max_sd`` (``max_sd_iz``), or that moves more than ``max_change``
+from the belief. Why (issue 4 review): with the bench's paper noise the fits were 9-38 % off
+(step-steer seed 0: m -9.3 %, Iz -38 %, Lf -17 %) while the fixed-sigma P accepted them; the
+residual sd is m 73-87 kg, Lf 0.11-0.14 m (seeds 0-4; errors -114..+75 kg, Lf -17..-5 %, about
+1 sd), so all three keep their beliefs with notes; noise-free the scale stays near or below 1
+(Iz 1.25) and nothing changes. Low-passing the mass regression (5/2/1 Hz, both sides) was tried
+to cut the wheel-acceleration noise: no consistent gain and an over-confident sd, not kept.
+Units SI; frames ISO 8855.
 """
 
 from __future__ import annotations
@@ -137,8 +146,8 @@ def _rls_fit(y, phi, mask, theta0, p0, sigma, dt):
     """RLS without forgetting over the gated samples (others skipped).
 
     Returns (theta, P): the estimate and its covariance for white residuals of standard
-    deviation sigma (used to reject unexcited fits, not as an error bar: the residuals are
-    filtered, and a-posteriori scaling was tried and gave unexcited fits false confidence).
+    deviation sigma. Scaled by the residuals alone it gave unexcited fits false confidence, so
+    the acceptance uses it scaled up, never down, by :func:`residual_scale`.
     """
     # the kernel weighs each row by dt (P^-1 += dt w^T w): scale so that the weight is 1/sigma^2
     c = 1.0 / (sigma * math.sqrt(dt))
