@@ -243,7 +243,26 @@ def test_short_braking_event_gives_a_flagged_empty_estimate():
     tables = ef.evaluate(df, {})
     assert len(tables) == 1 and tables[0].data.empty, tables
     note = " ".join(tables[0].notes)
-    assert "too short" in note and "min_samples = 20" in note, note
+    assert "too short" in note and "21 = max(min_samples, n_init + 1)" in note, note
+
+
+def test_event_no_longer_than_the_initialisation_gets_no_estimate():
+    """A 100 ms blip gives a 20-sample event = n_init: it used to end 'initialising' (status 1,
+    lambda*_hat ~ 1e-16) and be held for the rest of the log and scored (lambda % -100); an event
+    must outlast n_init, so it is flagged empty (0, sd 1) like any too-short event."""
+    from contactpatch.estimators import EstimateOptions
+    from contactpatch.vehicle.params import load_vehicle
+
+    df, v = _blip_log(t_off=1.1)
+    res = fp.identify_log(df, load_vehicle(), v)
+    assert res.events, "the blip must still be detected as an event"
+    assert max(e.n for e in res.events) <= fp.min_event_samples(res.options)
+    out = fp.run(df, {}, EstimateOptions(vehicle=load_vehicle(), speed_source="measured"))
+    for w in ("fl", "fr", "rl", "rr"):
+        flags = set(out[f"est_friction_valid_{w}"].unique())
+        n_max = max(e.n for e in res.events)
+        assert flags <= {0}, f"{w}: statuses {sorted(flags)} after a {n_max}-sample event"
+        assert (out[f"est_slip_peak_{w}_sd"] == fp.FILL_SD).all()
 
 
 def test_no_peak_gives_a_flagged_lower_bound_not_the_mu_at_slip_one():

@@ -71,7 +71,8 @@ within one event there is often none, and the lower bound is what the data do sa
 
 Log-level output (:func:`run`), per wheel, on the input's rows (held between 200 Hz samples):
 ``est_slip_peak_<w>``, ``est_mu_peak_<w>`` with ``_sd`` and ``est_friction_valid_<w>``:
-0 = no estimate (before the first braking event, or an event shorter than ``min_samples``:
+0 = no estimate (before the first braking event, or an event shorter than
+:func:`min_event_samples` = max(``min_samples``, ``n_init`` + 1):
 flagged, empty: the est columns hold the fill 0.0 and the sd columns ``FILL_SD`` = 1, "no
 information" -- never 0 +- 0, which would claim certainty; DESIGN.md: estimators never emit
 NaN, they flag), 1 = initialising, 2 = valid (updated in the current event), 3 = held (the
@@ -144,6 +145,12 @@ class PeakOptions:
                              channel="method")
         if not 0.5 < self.forgetting <= 1.0:
             raise InputError("forgetting factor must be in (0.5, 1]", channel="forgetting")
+
+
+def min_event_samples(opt: PeakOptions) -> int:
+    """Shortest braking event that gets an estimate [samples at the friction-sample rate]:
+    ``min_samples``, and more than the ``n_init`` initialisation samples."""
+    return max(int(opt.min_samples), int(opt.n_init) + 1)
 
 
 @dataclass(frozen=True)
@@ -303,7 +310,9 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
         mu = s.mu[ev.start:ev.stop, ev.wheel]
         hit = np.nonzero(lam >= opt.abs_threshold)[0]
         abs_sample = int(hit[0]) + 1 if len(hit) else 0
-        track = identify(lam, mu, opt) if ev.n >= opt.min_samples else None
+        # an event must outlast the initialisation period, or its final status would be
+        # 'initialising' (held as if it were an estimate): n > n_init as well as >= min_samples
+        track = identify(lam, mu, opt) if ev.n >= min_event_samples(opt) else None
         results.append(EventResult(ev.wheel, ev.start, ev.stop, float(s.t[ev.start]),
                                    abs_sample, ev.reason, track))
     return FrictionPeakResult(s, tuple(results), opt)
@@ -354,7 +363,7 @@ def to_columns(result: FrictionPeakResult, n_rows: int) -> pd.DataFrame:
     if s.row_valid is not None and len(s.row_valid) == n_rows:
         # a row with a missing input updates nothing: it shows the held value as held (a
         # no-peak/implausible value keeps its flag)
-        gap = ~s.row_valid & ((hflag == 1) | (hflag == 2))
+        gap = ~s.row_valid & (hflag == 2)
         hflag[gap] = 3
     names = [f"est_{stem}_{w}{sd}" for w in WHEELS
              for stem, sd in (("slip_peak", ""), ("mu_peak", ""), ("slip_peak", "_sd"),

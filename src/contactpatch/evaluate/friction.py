@@ -34,9 +34,11 @@ dry / wet / cobblestone / snow (the reviewer's figures, not re-measured here), s
 asphalt pooled comes under 4 %; the estimator works per wheel.
 
 RML+ML fits the plain Burckhardt curve (no slip offset, as [ST]): with the estimated speed
-(a slip offset of order 0.1 %, e.g. the reference wheels' rolling slip) it finds no peak on
-every bench surface (flagged 'no peak', lambda*_hat the lower bound), as the plain RLS bank
-does; the default RLS carries the offset (friction_peak.py). Said in the table's notes.
+(a slip offset of order 0.1 %, e.g. the reference wheels' rolling slip) and no noise it finds
+no peak on every bench surface (flagged 'no peak', lambda*_hat the lower bound), as the plain
+RLS bank does; with paper noise it can instead report a 'valid' peak far off (-60 .. -87 % seen
+on snow, dry MF and dry Burckhardt runs). The default RLS carries the offset
+(friction_peak.py). Said in the table's notes.
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ from contactpatch.estimators.friction_peak import (
     STATUS,
     PeakOptions,
     identify_log,
+    min_event_samples,
     options_for_log,
 )
 from contactpatch.evaluate.tables import MetricTable
@@ -213,8 +216,9 @@ def evaluate(df: pd.DataFrame, meta: dict) -> list[MetricTable]:
                "end, see 'ABS from'); Ts = 5 ms.",
                "status: 'no peak' / 'implausible' rows are flagged lower bounds (largest slip "
                "seen, fitted mu there), not estimates of the peak.",
-               "RML+ML has no slip offset: with estimated speed (offset ~0.1 %) it finds no "
-               "peak on every bench surface; RLS (offset model) is the method scored.",
+               "RML+ML has no slip offset: with estimated speed (offset ~0.1 %) and no noise it "
+               "finds no peak on every bench surface; with paper noise it can report a 'valid' "
+               "peak far off (-60 .. -87 % seen); RLS (offset model) is the method scored.",
                *PUBLISHED))]
 
 
@@ -229,8 +233,9 @@ def _why_no_table(df: pd.DataFrame, meta: dict) -> str:
         return "no friction table: no braking event was detected on any wheel."
     longest = max(e.n for e in res.events)
     return (f"no friction table: every braking event is too short to estimate "
-            f"({len(res.events)} event(s), longest {longest} samples < min_samples = "
-            f"{opt.min_samples} at {opt.samples.rate_hz:g} Hz); the estimates are flagged "
+            f"({len(res.events)} event(s), longest {longest} samples < "
+            f"{min_event_samples(opt)} = max(min_samples, n_init + 1) at "
+            f"{opt.samples.rate_hz:g} Hz); the estimates are flagged "
             "empty (est_friction_valid 0, value 0, sd 1).")
 
 
