@@ -32,7 +32,9 @@ def cruise_log(n=3000, v0=20.0, accel=0.3, seed=0, scale=(1.0, 1.0, 1.0, 1.0), n
 
 def matrix_kf(df, opt: sp.SpeedOptions, has_ax=True):
     """Textbook KF with explicit matrices (no gating is triggered on cruise_log); the
-    measurement is the mean of the four wheels, variance r_meas / 4."""
+    measurement is the mean of the four wheels, variance r_meas / 4. An oracle of the same
+    discrete filter: the prediction integrates ax over each step with a first-order hold
+    (trapezoid (ax_{k-1} + ax_k) / 2, ax_0 alone at the first sample), as the kernel does."""
     dt = 1e-3
     om = df[[f"omega_{w}" for w in ("fl", "fr", "rl", "rr")]].to_numpy()
     ax = df["ax"].to_numpy()
@@ -44,7 +46,7 @@ def matrix_kf(df, opt: sp.SpeedOptions, has_ax=True):
     for k in range(len(z)):
         if has_ax:
             f = np.array([[1.0, -dt], [0.0, 1.0]])
-            x = f @ x + np.array([ax[k] * dt, 0.0])
+            x = f @ x + np.array([0.5 * (ax[max(k - 1, 0)] + ax[k]) * dt, 0.0])
             q = np.diag([opt.q_v * dt, opt.q_b * dt])
         else:
             f = np.array([[1.0, dt], [0.0, 1.0]])
@@ -76,7 +78,9 @@ def matrix_ekf_driven(df, opt: sp.SpeedOptions):
     """Textbook EKF on x = [v, b, d] with explicit matrices for a front-driven car in steady
     driving: z_rear = mean(rear) = v (variance r/2), then z_front = mean(front) = v (1 + d)
     (h = [1 + d, 0, v], variance r/2); d forgotten (sd 0.05, uncorrelated) while the drive
-    torque is not steady (|T - T_lp| > 5 % T_lp + 5 N m, T_lp: 0.5 s low-pass)."""
+    torque is not steady (|T - T_lp| > 5 % T_lp + 5 N m, T_lp: 0.5 s low-pass). The same
+    discrete filter as the kernel: ax integrated over each step with a first-order hold
+    (trapezoid (ax_{k-1} + ax_k) / 2, ax_0 alone at the first sample)."""
     dt = 1e-3
     om = df[[f"omega_{w}" for w in ("fl", "fr", "rl", "rr")]].to_numpy()
     ax = df["ax"].to_numpy()
@@ -89,7 +93,7 @@ def matrix_ekf_driven(df, opt: sp.SpeedOptions):
     t_lp = 0.0
     out = np.empty(len(zr))
     for k in range(len(zr)):
-        x = f @ x + np.array([ax[k] * dt, 0.0, 0.0])
+        x = f @ x + np.array([0.5 * (ax[max(k - 1, 0)] + ax[k]) * dt, 0.0, 0.0])
         p = f @ p @ f.T + q
         t_lp += dt / (0.5 + dt) * (tq[k] - t_lp)
         steady = abs(tq[k] - t_lp) <= 0.05 * abs(t_lp) + 5.0
@@ -190,7 +194,9 @@ def test_speed_rms_under_abs_is_bounded_for_every_seed_and_surface(seed_grid):
     cobblestone), so the estimate is dead reckoning on ax from the bias and speed learnt in the
     1.5 s of cruise: its error is one random draw per run (information limit: the slope of
     1.3 s of four wheels at paper noise, PSD 1.4e-4 (m/s)^2 s each, has sd ~0.014 m/s^2).
-    Measured with seeds 0-3: median 0.55 %, max 1.13 % (snow seed 1); seeds 4-7: max 1.49 %.
+    Measured with seeds 0-3: median 0.60 %, max 1.12 % (snow seed 1); seeds 4-7: max 1.57 %
+    (before the first-order hold of ax in the prediction: 0.55 / 1.13 / 1.49 %; each run moves
+    by the same ~+4 mm/s shift against its random draw, the mean RMS is unchanged).
     Bounds: median <= 0.75 % and every run <= 1.5 % (the previous tuning, q_b = 2.5e-3 and a
     7x too small wheel variance, gave 1.89-2.27 % on all four surfaces with seed 3)."""
     rms = np.array([seed_grid[k][0] for k in seed_grid])
@@ -199,7 +205,7 @@ def test_speed_rms_under_abs_is_bounded_for_every_seed_and_surface(seed_grid):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 5 target <= 1 % is not met on every seed: "
-                   "snow seed 1 1.13 % (seeds 0-3, MF tyre); information-limited, see above")
+                   "snow seed 1 1.12 % (seeds 0-3, MF tyre); information-limited, see above")
 def test_speed_rms_under_abs_meets_the_one_percent_target_on_every_seed(seed_grid):
     """The issue-5 target as stated, per run. Known to fail (strict xfail: it turns red if
     it starts passing, so the note above gets updated)."""
@@ -213,7 +219,7 @@ def test_speed_sd_is_calibrated_under_abs_over_seeds(seed_grid):
     one draw (the error is a single bias draw integrated), so the pool is ~16 draws: the RMS
     of 16 N(0, 1) draws has sd 0.18 (window +-2.8 sd), and the count within 2 sd is
     binomial(16, 0.954), 3 sd below its mean at 0.80. Measured: RMS(z) 0.85, 100 % within
-    2 sd (seeds 0-7, both tyres: 0.92, 98 %); the previous tuning: RMS(z) 0.57-0.68 (sd too
+    2 sd (seeds 0-7, both tyres: 0.93, 97.6 %); the previous tuning: RMS(z) 0.57-0.68 (sd too
     wide on lucky seeds, and 85 % within 2 sd on seed 3)."""
     z = np.concatenate([seed_grid[k][1] for k in seed_grid])
     rms_z = float(np.sqrt(np.mean(z ** 2)))

@@ -127,18 +127,16 @@ def test_rls_noise_free_rear_wheels_within_two_and_a_half_percent():
     assert r["lambda %"].abs().max() <= 2.5, r[["run", "v", "wheel", "lambda %"]]
 
 
-@pytest.mark.xfail(strict=True, reason="rear wheels, estimated speed, noise-free: lambda % = "
-                   "2.09 (dry) > 2 %, %lambda_ACT 4.8 (dry) / 2.1 (wet) > 2 %; front dry "
-                   "%lambda_ACT -2.44 %. With measured speed every wheel is within 1.1 % (test "
-                   "above). Cause: the speed estimate, 9-15 mm/s low during the rear event (0.04 "
-                   "-> 0.07 % of v): -9 mm/s is the reference wheels' free-rolling slip before "
-                   "the brake, and the drift to -15 mm/s over the ramp is the speed Kalman "
-                   "filter's prediction v += (ax_k - b) dt, which integrates each ax sample "
-                   "over the step before it (half a step early: -dax * dt/2 = -5 mm/s over a "
-                   "10 m/s^2 ramp). Fed ax averaged over the step (trapezoid, the same KF) the "
-                   "drift vanishes (-9 mm/s flat) and rear dry/wet give lambda % 0.09 / -0.39, "
-                   "%lambda_ACT 0.23 / -0.61 (front dry %lambda_ACT -2.28 from the -9 mm/s "
-                   "offset). estimators/speed.py and its oracle test are outside this task")
+@pytest.mark.xfail(strict=True, reason="estimated speed, noise-free: front dry %lambda_ACT "
+                   "-2.28 % > 2 % (every other row within 2 %: worst lambda % -1.71 front snow, "
+                   "%lambda_ACT -1.52 front wet). Cause: the speed estimate's -9 mm/s offset, "
+                   "the reference wheels' free-rolling slip before the brake. The speed "
+                   "filter now integrates ax with a first-order hold (trapezoid), which removed "
+                   "its -5 mm/s drift over a 10 m/s^2 ramp: rear dry/wet went from lambda % "
+                   "2.09 / 0.77, %lambda_ACT 4.84 / 2.09 to 0.09 / -0.39, 0.23 / -0.61; the "
+                   "front rows moved the other way (lambda % dry -0.59 -> -1.12, wet -0.65 -> "
+                   "-1.31, snow -1.03 -> -1.71; %lambda_ACT dry -2.44 -> -2.28, wet -0.81 -> "
+                   "-1.52), so the offset, not the drift, is what is left")
 def test_issue_target_rls_noise_free_every_wheel_estimated_speed_two_percent():
     d = rls(table(wheels=ALL))
     e = d[d["v"] == "estimated"]

@@ -3,7 +3,14 @@
 METHODS §F (a design of this project; [ST] ch. 5 was not available). A Kalman filter on
 x = [v, b] (v: vehicle speed [m/s], ISO 8855 x; b: accelerometer bias [m/s^2])::
 
-    v_{k+1} = v_k + (ax_k - b_k) dt,   b_{k+1} = b_k     + process noise q_v dt, q_b dt
+    v_k = v_{k-1} + ((ax_{k-1} + ax_k)/2 - b_{k-1}) dt,   b_k = b_{k-1}
+                                                       + process noise q_v dt, q_b dt
+
+(ax integrated over the step with a first-order hold, the trapezoid; at the first sample and
+on the first sample after a missing ax, ax_k alone. The former zero-order hold v += ax_k dt
+used each sample over the step before it, half a step early: -dax dt/2, i.e. the estimate
+drifted -5 mm/s low over a 10 m/s^2 brake ramp at 1 kHz, which cost the rear-wheel friction
+peak with estimated speed ~2 %.)
 
 is corrected by ONE wheel-speed measurement per sample, built from the four wheels:
 
@@ -66,9 +73,12 @@ i.e. ~0.09 m/s after the 6 s of ABS on snow. Even the true speed and a zero bias
 onset leave up to 1.0 % RMS (ax noise and the sensors' 50 Hz filter delay: v_hat follows v
 4.5 ms late, +0.045 m/s after a 1 g ramp; the wheels share the delay, so the slips stay
 consistent).
-Measured RMS under ABS with paper noise, 4 surfaces x 2 tyres x seeds 0-7: median 0.57 %, mean
-0.61 %, max 1.56 %, 10 of 64 runs above 1 % (without the driven wheels: 0.54 / 0.65 / 1.74 %,
-11 runs); the sd is calibrated (RMS of error/sd 0.92, 98 % within 2 sd).
+Measured RMS under ABS with paper noise, 4 surfaces x 2 tyres x seeds 0-7: median 0.58 %, mean
+0.61 %, max 1.64 %, 11 of 64 runs above 1 % (zero-order hold of ax: 0.57 / 0.61 / 1.56 %, 10
+runs; the first-order hold moves each run by a ~+4 mm/s shift against a random draw of
++-50-150 mm/s, mean signed error -6.2 -> -2.3 mm/s; noise-free: median 0.20 -> 0.14 %; without
+the driven wheels, ZOH: 0.54 / 0.65 / 1.74 %, 11 runs); the sd is calibrated (RMS of error/sd
+0.93, 97.6 % within 2 sd).
 A bias change after the braking began, or the r*vy term that the planar accelerometer
 ax = dvx/dt - r vy hides in a braked lane change, persists until the braking ends (1.9 % in
 the noise-free braked lane change).
@@ -178,7 +188,9 @@ _DRH = 34       # 34..37 last valid drive torque
 _D = 38         # slip ratio of the driven wheels' mean in steady driving [-]
 _P02, _P12, _P22 = 39, 40, 41
 _TLP = 42       # low-passed mean drive torque of the driven wheels [N m]
-_NSTATE = 43
+_AXP = 43       # ax of the previous sample (first-order hold of the prediction) [m/s^2]
+_AXPOK = 44     # 1 if the previous sample's ax was valid (no gap before this one)
+_NSTATE = 45
 _D0_SD = 0.05   # prior sd of the driven slip at the start of a steady-driving stretch [-]
 _TAU_TORQUE = 0.5   # low-pass of the drive torque for the steadiness test [s]
 _NOUT = 11
@@ -224,9 +236,11 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
     for k in range(omega.shape[0]):
         # --- missing samples: hold the last valid value; a wheel without speed is left out
         valid = True
+        ax_ok = False
         if has_ax:
             if math.isfinite(ax[k]):
                 st[_AXH] = ax[k]
+                ax_ok = True
             else:
                 valid = False
         if math.isfinite(yaw[k]):
@@ -291,6 +305,8 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
                 st[_OMOK + i] = 1.0 if ok[i] else 0.0
                 st[_WACC + i] = a_meas
             st[_AXLP] = a_meas
+            st[_AXP] = a_meas       # first sample: the hold has no previous ax
+            st[_AXPOK] = 1.0 if ax_ok else 0.0
             st[_INIT] = 1.0
         # wheel accelerations (first-order smoothed differences) and a slow ax for the gates;
         # held while the wheel is missing, and no difference across a gap
@@ -308,8 +324,12 @@ def _kf_block(dt, omega, ax, has_ax, yaw, steer, brake, drive, geo, par, st, out
         v, b = st[_V], st[_B]
         p00, p01, p11 = st[_P00], st[_P01], st[_P11]
         if has_ax:
-            # x = [v, b]: v += (ax - b) dt; F = [[1, -dt], [0, 1]]
-            v = v + (a_meas - b) * dt
+            # x = [v, b]: v += (ax_avg - b) dt; F = [[1, -dt], [0, 1]]; ax_avg the trapezoid
+            # over the step, or ax_k alone when either end is missing (held) or after a gap
+            a_step = 0.5 * (st[_AXP] + a_meas) if (ax_ok and st[_AXPOK] > 0.5) else a_meas
+            st[_AXP] = a_meas
+            st[_AXPOK] = 1.0 if ax_ok else 0.0
+            v = v + (a_step - b) * dt
             n00 = p00 - 2.0 * dt * p01 + dt * dt * p11 + q_v * dt
             n01 = p01 - dt * p11
             n11 = p11 + q_b * dt
