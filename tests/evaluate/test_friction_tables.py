@@ -82,10 +82,10 @@ REAR = ("rl", "rr")
 
 def test_rls_noise_free_front_wheels_meet_the_two_percent_target_and_mu_within_one():
     """Issue target, noise-free Burckhardt bench, RLS, front wheels: |lambda %| <= 2 with
-    measured and estimated speed (measured -0.49 .. -0.22 %, estimated -1.05 .. -0.59 %) and
+    measured and estimated speed (measured -0.49 .. -0.22 %, estimated -1.71 .. -0.93 %) and
     |%lambda_ACT| <= 2 at the book's virtual ABS activation (slip >= 0.08) wherever the
     estimate there is valid, with measured speed (-0.86 .. -0.29 %); with estimated speed the
-    dry row is -2.44 % (see the estimated-speed xfail below: the speed estimate, not the
+    dry row is -2.28 % (see the estimated-speed xfail below: the speed estimate, not the
     friction samples). On cobblestone (lambda* = 0.4) the slip reaches 0.08 at 0.2 lambda*,
     where the estimator flags 'no peak' (see the xfail below). |mu %| <= 1 on every wheel
     (measured <= 0.2 %). Rear wheels: see the rear-wheel tests."""
@@ -117,14 +117,15 @@ def test_rls_noise_free_measured_speed_every_wheel_within_one_and_a_half_percent
     assert ok["%lambda_ACT"].abs().max() <= 1.5, ok[["run", "wheel", "%lambda_ACT"]]
 
 
-def test_rls_noise_free_rear_wheels_within_two_and_a_half_percent():
-    """Rear wheels, noise-free Burckhardt bench: |lambda %| <= 2.5 with measured and estimated
-    speed (measured: 0.41 / 2.09 % dry, -0.02 / 0.77 % wet, 0.33 / 0.42 % cobblestone,
-    -0.47 / -1.04 % snow, measured / estimated v; was 2.6 / 4.5 % dry before the
-    first-order-hold fixes). Why the estimated-speed dry row exceeds 2 %: see the xfail."""
+def test_rls_noise_free_rear_wheels_meet_the_two_percent_lambda_target():
+    """Issue target on the rear wheels, noise-free Burckhardt bench: |lambda %| <= 2 with
+    measured and estimated speed (measured / estimated v: 0.41 / 0.09 % dry, -0.02 / -0.39 %
+    wet, 0.33 / -0.13 % cobblestone, -0.47 / -1.64 % snow; was 2.6 / 4.5 % dry before the
+    first-order-hold fixes of the friction samples and of the speed filter's ax integration).
+    %lambda_ACT with estimated speed: see the xfail below."""
     d = rls(table(wheels=ALL))
     r = d[d["wheel"].isin(REAR)]
-    assert r["lambda %"].abs().max() <= 2.5, r[["run", "v", "wheel", "lambda %"]]
+    assert r["lambda %"].abs().max() <= 2.0, r[["run", "v", "wheel", "lambda %"]]
 
 
 @pytest.mark.xfail(strict=True, reason="estimated speed, noise-free: front dry %lambda_ACT "
