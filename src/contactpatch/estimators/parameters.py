@@ -184,6 +184,23 @@ def residual_scale(y, phi, mask, theta, sigma):
     return math.sqrt(s2 / sigma**2 * ratio), math.sqrt(s2), n / ratio
 
 
+def _verdict(name, unit, fmt, fit, belief, sd, sd_max, sd_of, why, physical, unphysical,
+             max_change):
+    """None when an identified value is accepted, else the note saying why the belief is kept:
+    its sd above ``sd_max`` (``sd_of`` names the bound, ``why`` the cause), not ``physical``
+    (``unphysical`` says how), or more than ``max_change`` (fraction) away from the belief."""
+    def v(x):
+        return f"{x:{fmt}} {unit}"
+    if not sd <= sd_max:
+        return f"{name}: sd {v(sd)} > {sd_of} ({why}; fit {v(fit)}), believed value kept"
+    if not physical:
+        return f"{name}: {unphysical}, believed value kept"
+    if abs(fit / belief - 1.0) > max_change:
+        return (f"{name}: fit {v(fit)} is {fit / belief - 1:+.0%} from the belief {v(belief)} "
+                f"(> {max_change:.0%}), believed value kept")
+    return None
+
+
 def _signals(df: pd.DataFrame, vehicle: VehicleParams, dt: float) -> dict:
     """Filtered signals over the window (the force estimator's 50 Hz state-variable filter)."""
     # one filter for every channel: the regressions combine them linearly, so equal delays
@@ -233,16 +250,14 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
                            config.sigma_mass, dt)
         k, res, _ = residual_scale(y1, phi1, straight, th, config.sigma_mass)
         sd = math.sqrt(cov[0, 0]) * max(k, 1.0)
-        if not sd <= config.max_sd * p.m:
-            why = (f"residual rms {res:.0f} N vs sigma {config.sigma_mass:.0f} N" if k > 1
-                   else "not excited: needs straight running at two or more a_x levels")
-            notes.append(f"mass: sd {sd:.0f} kg > {config.max_sd:.0%} of {p.m:.0f} kg ({why}; "
-                         f"fit {th[0]:.0f} kg), believed value kept")
-        elif not 0.3 * p.m < th[0] < 3.0 * p.m:
-            notes.append(f"mass: fit {th[0]:.0f} kg out of range, believed value kept")
-        elif abs(th[0] / p.m - 1.0) > config.max_change:
-            notes.append(f"mass: fit {th[0]:.0f} kg is {th[0] / p.m - 1:+.0%} from the belief "
-                         f"{p.m:.0f} kg (> {config.max_change:.0%}), believed value kept")
+        why = (f"residual rms {res:.0f} N vs sigma {config.sigma_mass:.0f} N" if k > 1
+               else "not excited: needs straight running at two or more a_x levels")
+        note = _verdict("mass", "kg", ".0f", th[0], p.m, sd, config.max_sd * p.m,
+                        f"{config.max_sd:.0%} of {p.m:.0f} kg", why,
+                        0.3 * p.m < th[0] < 3.0 * p.m, f"fit {th[0]:.0f} kg out of range",
+                        config.max_change)
+        if note:
+            notes.append(note)
         else:
             m_hat, f_res = float(th[0]), float(th[1])
     else:
@@ -301,18 +316,16 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
                 break
         grad = np.array([-lf_try, big_l - lf_try, 1.0]) / (cf + cr)
         sd_lf = math.sqrt(max(float(grad @ cov @ grad), 0.0))
-        if not sd_lf < config.max_sd * big_l:
-            why = (f"residual rms {res_lat:.0f} N vs sigma {config.sigma_lat:.0f} N"
-                   if k_lat > 1 else "not excited: needs steering with two or more "
-                   "frequencies in the linear range")
-            notes.append(f"Lf: sd {sd_lf:.3f} m > {config.max_sd:.0%} of the wheelbase ({why}; "
-                         f"fit {lf_try:.3f} m), believed value kept")
-        elif not (cf > 0 and cr > 0 and 0.15 * big_l < lf_try < 0.85 * big_l):
-            notes.append(f"Lf: fit Cf={cf:.0f}, Cr={cr:.0f}, Lf={lf_try:.3f} m not physical, "
-                         "believed value kept")
-        elif abs(lf_try / p.lf - 1.0) > config.max_change:
-            notes.append(f"Lf: fit {lf_try:.3f} m is {lf_try / p.lf - 1:+.0%} from the belief "
-                         f"{p.lf:.3f} m (> {config.max_change:.0%}), believed value kept")
+        why = (f"residual rms {res_lat:.0f} N vs sigma {config.sigma_lat:.0f} N"
+               if k_lat > 1 else "not excited: needs steering with two or more "
+               "frequencies in the linear range")
+        note = _verdict("Lf", "m", ".3f", lf_try, p.lf, sd_lf, config.max_sd * big_l,
+                        f"{config.max_sd:.0%} of the wheelbase", why,
+                        cf > 0 and cr > 0 and 0.15 * big_l < lf_try < 0.85 * big_l,
+                        f"fit Cf={cf:.0f}, Cr={cr:.0f}, Lf={lf_try:.3f} m not physical",
+                        config.max_change)
+        if note:
+            notes.append(note)
         else:
             lf_hat = lf_try
     else:
@@ -337,17 +350,14 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
                            config.sigma_yaw, dt)
         k, res, _ = residual_scale(y3, phi3, lin, th, config.sigma_yaw)
         sd = math.sqrt(cov[0, 0]) * max(k, 1.0)
-        if not sd <= config.max_sd_iz * p.iz:
-            why = (f"residual rms {res:.0f} N m vs sigma {config.sigma_yaw:.0f} N m" if k > 1
-                   else "not excited")
-            notes.append(f"Iz: sd {sd:.0f} kg m^2 > {config.max_sd_iz:.0%} of {p.iz:.0f} kg m^2 "
-                         f"({why}; fit {th[0]:.0f} kg m^2), believed value kept")
-        elif not 0.3 * p.iz < th[0] < 3.0 * p.iz:
-            notes.append(f"Iz: fit {th[0]:.0f} kg m^2 out of range, believed value kept")
-        elif abs(th[0] / p.iz - 1.0) > config.max_change:
-            notes.append(f"Iz: fit {th[0]:.0f} kg m^2 is {th[0] / p.iz - 1:+.0%} from the "
-                         f"belief {p.iz:.0f} kg m^2 (> {config.max_change:.0%}), believed "
-                         "value kept")
+        why = (f"residual rms {res:.0f} N m vs sigma {config.sigma_yaw:.0f} N m" if k > 1
+               else "not excited")
+        note = _verdict("Iz", "kg m^2", ".0f", th[0], p.iz, sd, config.max_sd_iz * p.iz,
+                        f"{config.max_sd_iz:.0%} of {p.iz:.0f} kg m^2", why,
+                        0.3 * p.iz < th[0] < 3.0 * p.iz, f"fit {th[0]:.0f} kg m^2 out of range",
+                        config.max_change)
+        if note:
+            notes.append(note)
         else:
             iz_hat = float(th[0])
     else:
