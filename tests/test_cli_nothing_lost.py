@@ -12,9 +12,7 @@ point, which maps InputError to exit 2). A command that has not landed yet is sk
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
-import io
 import os
 import shutil
 import sys
@@ -23,25 +21,10 @@ from pathlib import Path
 
 import pytest
 
-from contactpatch.cli import app, main
+from _cli import run_cli
+from contactpatch.cli import app
 
 SENTINEL = b"an earlier result that must survive\n"
-
-
-def run_cli(args: list) -> tuple[int, str, str]:
-    """(exit code, stdout, stderr) of ``contactpatch ARGS`` through the real entry point."""
-    old = sys.argv
-    sys.argv = ["contactpatch", *map(str, args)]
-    code = 0
-    out, err = io.StringIO(), io.StringIO()
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            main()
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    finally:
-        sys.argv = old
-    return code, out.getvalue(), err.getvalue()
 
 
 def command_exists(words: list[str]) -> bool:

@@ -4,33 +4,14 @@ the gaps flagged; an estimator's InputError names the input file."""
 
 from __future__ import annotations
 
-import contextlib
-import io
-import sys
 from functools import cache
 
 import numpy as np
 import pytest
 
+from _cli import run_cli_merged as run_cli
 from contactpatch.io.loaders import load_log
 from contactpatch.io.table import read_table
-
-
-def run_cli(args):
-    """The console entry point with ``args``: (exit code, stdout + stderr)."""
-    from contactpatch.cli import main
-
-    old, sys.argv = sys.argv, ["contactpatch", *map(str, args)]
-    out, err = io.StringIO(), io.StringIO()
-    code = 0
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            main()
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 0
-    finally:
-        sys.argv = old
-    return code, out.getvalue() + err.getvalue()
 
 
 @cache

@@ -5,34 +5,14 @@ metadata ``meta["estimate"]["identification"]``, and each note is printed to std
 
 from __future__ import annotations
 
-import contextlib
-import io
-import sys
-
 import pytest
 
+from _cli import run_cli
 from contactpatch.evaluate.forces import force_metrics
 from contactpatch.io.table import read_table
 from contactpatch.vehicle.params import load_vehicle
 
 PARAM_ERROR = "m=+10%,Iz=+7%,Lf=+7%"
-
-
-def run_cli(args):
-    """The console entry point with ``args``: (exit code, stdout, stderr)."""
-    from contactpatch.cli import main
-
-    old, sys.argv = sys.argv, ["contactpatch", *map(str, args)]
-    out, err = io.StringIO(), io.StringIO()
-    code = 0
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            main()
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 0
-    finally:
-        sys.argv = old
-    return code, out.getvalue(), err.getvalue()
 
 
 def _round_trip(tmp, preamble):

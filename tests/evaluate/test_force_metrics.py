@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from _cli import run_cli
 from contactpatch.conventions import WHEELS
 from contactpatch.evaluate.forces import evaluate, force_metrics
 
@@ -60,26 +61,6 @@ def test_evaluate_returns_one_force_table_or_nothing(table):
 # ---------------------------------------------------------------------------------------------
 # Command line: estimate --what forces, evaluate [--json], a missing channel -> exit 2
 # ---------------------------------------------------------------------------------------------
-
-
-def run_cli(args):
-    """(exit code, stdout, stderr) of ``contactpatch ARGS`` through the console entry point."""
-    import contextlib
-    import io
-    import sys
-
-    from contactpatch.cli import main
-
-    old, sys.argv = sys.argv, ["contactpatch", *map(str, args)]
-    out, err, code = io.StringIO(), io.StringIO(), 0
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            main()
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    finally:
-        sys.argv = old
-    return code, out.getvalue(), err.getvalue()
 
 
 @pytest.fixture(scope="module")

@@ -1,12 +1,10 @@
-"""Paths to the external reference files and a guard that proves a file was left untouched."""
+"""Paths to the external reference files and a guard that proves a file was left untouched
+(the CLI runner is the shared one in tests/_cli.py)."""
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
-import io
 import os
-import sys
 from pathlib import Path
 
 import pytest
@@ -50,18 +48,3 @@ class Untouched:
         return False
 
 
-def run_cli(args):
-    """Run the console entry point with ``args``: (exit code, stdout + stderr)."""
-    from contactpatch.cli import main
-
-    old, sys.argv = sys.argv, ["contactpatch", *map(str, args)]
-    out, err = io.StringIO(), io.StringIO()
-    code = 0
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            main()
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 0
-    finally:
-        sys.argv = old
-    return code, out.getvalue() + err.getvalue()
