@@ -1,0 +1,467 @@
+"""The online loop: frames from a bus, estimators at a fixed task rate on the latest values.
+
+One thread does everything, so nothing is locked: it waits on ``bus.recv`` until the next
+task instant, decodes each frame as it arrives (:mod:`contactpatch.live.decode`) into the
+latest value of its columns and the arrival time of its message, and at each task instant
+``t_k = k / rate_hz`` (bus time; wall time divided by ``speed`` for a scaled replay) runs the
+estimators once on the latest values:
+
+* **age and timeout.** Each message's age is ``t_k`` minus the arrival of its last frame. A
+  message older than its timeout, ``timeout_factor`` times its cycle (the DBC's
+  ``GenMsgCycleTime``, else the median period seen, else :data:`DEFAULT_TIMEOUT_S`), and at
+  least two task periods, is stale: its columns go to the estimators as missing (NaN), which
+  they hold and flag, and every family that reads it is not valid with the reason
+  (``live_reason_<family>``, e.g. ``stale ESC_WheelSpeeds (0.214 s > 0.030 s)``) until a
+  frame arrives again.
+* **latency.** For every frame, from its arrival (the bus's receive timestamp) to the end of
+  the task step that first uses it: p50 and p99 in the summary and the output metadata. It
+  includes the wait for the next task instant (up to one period, by design of a fixed-rate
+  task) and the step's own computation (``live_compute_s``), reported apart.
+* **overruns.** A step that ends after the next task instant is an overrun; the loop then
+  runs the missed steps back to back (the estimators' sample time stays ``1/rate_hz``).
+* **no matching traffic.** No mapped frame within ``no_match_s`` of the start is an error
+  (:class:`LiveError`, exit 2 at the command line) naming the identifiers seen.
+
+Families: speed (:class:`~contactpatch.estimators.speed.SpeedEstimator`), forces
+(:class:`~contactpatch.estimators.forces.ForceEstimator`), friction
+(:mod:`contactpatch.live.friction`, which needs the other two); their ``step`` faces, unchanged.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from contactpatch.conventions import WHEELS, wheel_channels
+from contactpatch.errors import InputError
+from contactpatch.estimators.forces import DEFAULT_CONFIG as FORCE_DEFAULT
+from contactpatch.estimators.forces import REQUIRED as FORCE_REQUIRED
+from contactpatch.estimators.forces import ForceEstimator
+from contactpatch.estimators.speed import SpeedConfig, SpeedEstimator
+from contactpatch.live.decode import LiveDecoder
+from contactpatch.live.friction import OnlineFriction
+from contactpatch.vehicle.params import VehicleParams, load_vehicle
+
+__all__ = ["LiveConfig", "LiveEngine", "LiveError", "FAMILIES", "DEFAULT_TIMEOUT_S"]
+
+FAMILIES = ("speed", "forces", "friction")
+"""Estimator families of ``live --what``."""
+
+DEFAULT_TIMEOUT_S = 0.1
+"""[s] Timeout of a message whose cycle is neither in the DBC nor measured yet."""
+
+_SPEED_IN = (*wheel_channels("omega"), "ax", "yaw_rate", "steer_angle",
+             *wheel_channels("brake_torque"), *wheel_channels("drive_torque"))
+_FAMILY_NEEDS = {"speed": _SPEED_IN, "forces": tuple(FORCE_REQUIRED),
+                 "friction": (*_SPEED_IN, *FORCE_REQUIRED)}
+
+
+class LiveError(InputError):
+    """A bus or traffic problem that stops ``live`` (exit 2 at the command line)."""
+
+
+@dataclass(frozen=True)
+class LiveConfig:
+    """Settings of the online loop.
+
+    Parameters
+    ----------
+    rate_hz : float [Hz]
+        Task rate (the estimators' sample rate).
+    what : tuple of str
+        Families to run (friction adds speed and forces, whose outputs it uses).
+    timeout_factor : float [-]
+        A message is stale after this many cycles without a frame.
+    no_match_s : float [s]
+        No mapped frame within this time of the start: :class:`LiveError`.
+    speed : float [-]
+        Time scale of a replayed bus (bus time = wall time x speed); 1 on a real bus.
+    compensate : bool
+        The ESC's compensations in the estimators (production-profile sensors).
+    """
+
+    rate_hz: float = 200.0
+    what: tuple = FAMILIES
+    timeout_factor: float = 3.0
+    no_match_s: float = 2.0
+    speed: float = 1.0
+    compensate: bool = False
+
+
+class LiveEngine:
+    """Estimators on live frames (module docstring).
+
+    Parameters
+    ----------
+    decoder : LiveDecoder
+        DBC and channel map.
+    vehicle : VehicleParams, optional
+        The parameters the estimators believe (default sedan).
+    config : LiveConfig, optional
+        Loop settings.
+    sink : callable, optional
+        ``sink(block)`` with a dict of column -> array, every second of task steps and at the
+        end (:mod:`contactpatch.live.writer`).
+    view : callable, optional
+        ``view(engine)`` at most every ``view_period_s`` of wall time.
+    view_period_s : float [s]
+        Refresh period of ``view`` (0.1: 10 Hz).
+
+    Raises
+    ------
+    InputError
+        When a family asked for lacks a channel it needs in the channel map.
+    """
+
+    def __init__(self, decoder: LiveDecoder, vehicle: VehicleParams | None = None,
+                 config: LiveConfig | None = None, sink=None, view=None,
+                 view_period_s: float = 0.1):
+        self.config = c = config or LiveConfig()
+        if not (c.rate_hz > 0 and math.isfinite(c.rate_hz)):
+            raise InputError(f"--rate must be a positive number of Hz, got {c.rate_hz}",
+                             channel="rate")
+        what = set(c.what)
+        unknown = what - set(FAMILIES)
+        if unknown:
+            raise InputError(f"--what: unknown family {sorted(unknown)[0]!r}; choose from "
+                             f"{', '.join(FAMILIES)}", channel="what")
+        if "friction" in what:
+            what |= {"speed", "forces"}
+        self.what = [f for f in FAMILIES if f in what]
+        self.decoder = decoder
+        self.vehicle = vehicle or load_vehicle()
+        self.dt = 1.0 / c.rate_hz
+        self.sink, self.view, self.view_period_s = sink, view, view_period_s
+        self.columns = list(decoder.columns)
+        self._col = {name: j for j, name in enumerate(self.columns)}
+        for fam in self.what:
+            need = ("omega_fl", "omega_fr", "omega_rl", "omega_rr") if fam == "speed" else \
+                _FAMILY_NEEDS[fam]
+            missing = [x for x in need if x not in self._col]
+            if missing and fam != "friction":
+                raise InputError(f"--what {fam} needs channel(s) {', '.join(missing)}, which "
+                                 "the channel map does not give", file=decoder.cmap.path,
+                                 channel=missing[0])
+        self.messages = [m.name for m in decoder.messages]
+        self._msg_index = {name: i for i, name in enumerate(self.messages)}
+        self._msg_of_col = np.array([self._msg_index[decoder.message_of[col]]
+                                     for col in self.columns])
+        cyc = [m.cycle_s for m in decoder.messages]
+        self._cycle = np.array([np.nan if x is None else x for x in cyc])
+        self._family_msgs = {f: sorted({self._msg_of_col[self._col[x]]
+                                        for x in _FAMILY_NEEDS[f] if x in self._col})
+                             for f in self.what}
+        self.values = np.full(len(self.columns), np.nan)
+        self._last = np.full(len(self.messages), -np.inf)   # bus time of the last frame
+        self._periods = [[] for _ in self.messages]
+        self.frames = np.zeros(len(self.messages), np.int64)
+        self.frames_unmapped: Counter = Counter()
+        self.error_frames = 0
+        self.overruns = 0
+        self.max_late_s = 0.0
+        self.steps = 0
+        self.latencies: list[np.ndarray] = []
+        self.compute: list[float] = []
+        self._pending: list[float] = []
+        self._make_estimators()
+        self._rows: dict[str, list] = {}
+        self.last_row: dict = {}
+        self.gaps: Counter = Counter()      # message -> steps stale
+        self._stale_prev = np.zeros(len(self.messages), bool)
+        self.stale_events: Counter = Counter()
+
+    # -- estimators ---------------------------------------------------------------------------
+    def _make_estimators(self) -> None:
+        c = self.config
+        self._speed = self._force = self._friction = None
+        if "speed" in self.what:
+            self._speed = SpeedEstimator(self.vehicle, SpeedConfig(
+                compensate_attitude=c.compensate), dt=self.dt, has_ax="ax" in self._col)
+        if "forces" in self.what:
+            cfg = dataclasses.replace(FORCE_DEFAULT, compensate_attitude=True,
+                                      learn_offsets=True) if c.compensate else FORCE_DEFAULT
+            self._force = ForceEstimator(self.vehicle, cfg, dt=self.dt)
+        if "friction" in self.what:
+            self._friction = OnlineFriction()
+
+    # -- timeouts -----------------------------------------------------------------------------
+    def timeouts(self) -> np.ndarray:
+        """Per message, the age beyond which it is stale [s] (module docstring).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_messages,) [s]
+            ``max(timeout_factor * cycle, 2 / rate_hz)``.
+        """
+        out = np.empty(len(self.messages))
+        for i, cyc in enumerate(self._cycle):
+            if not np.isfinite(cyc):
+                p = self._periods[i]
+                cyc = float(np.median(p)) if len(p) >= 5 else DEFAULT_TIMEOUT_S / \
+                    self.config.timeout_factor
+            out[i] = max(self.config.timeout_factor * cyc, 2.0 * self.dt)
+        return out
+
+    # -- frames -------------------------------------------------------------------------------
+    def on_frame(self, msg, t_bus: float, arrival: float) -> None:
+        """Take one received frame.
+
+        Parameters
+        ----------
+        msg : can.Message
+            The frame.
+        t_bus : float [s]
+            Its arrival in bus time (since the start).
+        arrival : float [s]
+            Its arrival on the ``time.perf_counter`` clock (for the latency).
+        """
+        if msg.is_error_frame:
+            self.error_frames += 1
+            return
+        if msg.is_remote_frame:
+            return
+        dec, vals = self.decoder.decode(msg.arbitration_id, msg.is_extended_id, msg.data)
+        if dec is None:
+            if len(self.frames_unmapped) < 64 or msg.arbitration_id in self.frames_unmapped:
+                self.frames_unmapped[msg.arbitration_id] += 1
+            return
+        i = self._msg_index[dec.name]
+        if self.frames[i] and len(self._periods[i]) < 50:
+            self._periods[i].append(t_bus - self._last[i])
+        self.frames[i] += 1
+        self._last[i] = t_bus
+        col = self._col
+        for name, v in vals:
+            self.values[col[name]] = v
+        self._pending.append(arrival)
+
+    # -- one task step ------------------------------------------------------------------------
+    def step(self, k: int, started: float) -> None:
+        """Run the estimators once at task instant ``k`` (module docstring).
+
+        Parameters
+        ----------
+        k : int
+            Step number; its time is ``k / rate_hz`` [s] of bus time.
+        started : float [s]
+            ``time.perf_counter`` when the step started (for its computation time).
+        """
+        t = k * self.dt
+        ages = t - self._last
+        stale = ages > self.timeouts()
+        self.gaps.update(self.messages[i] for i in np.flatnonzero(stale & (self.frames > 0)))
+        for i in np.flatnonzero(stale & ~self._stale_prev & (self.frames > 0)):
+            self.stale_events[self.messages[i]] += 1
+        self._stale_prev = stale
+        x = self.values.copy()
+        x[stale[self._msg_of_col]] = np.nan
+        row = {"t": t}
+        for j, name in enumerate(self.columns):
+            row[name] = self.values[j]
+        for i, name in enumerate(self.messages):
+            row[f"age_{name}"] = ages[i] if np.isfinite(ages[i]) else t
+        reasons = {f: self._reason(f, stale, ages) for f in self.what}
+        get = self._get(x)
+        sp = fo = None
+        if self._speed is not None:
+            sp = self._speed.step(get("omega", 4), get("ax"), get("yaw_rate"),
+                                  get("steer_angle"), get("brake_torque", 4),
+                                  get("drive_torque", 4))
+            row["est_vx"], row["est_vx_sd"] = sp.vx, sp.vx_sd
+            for w, name in enumerate(WHEELS):
+                row[f"est_kappa_{name}"] = sp.kappa[w]
+                row[f"est_kappa_{name}_sd"] = sp.kappa_sd[w]
+                row[f"qual_omega_{name}"] = int(sp.qual[w])
+            row["est_speed_valid"] = int(sp.valid)
+        if self._force is not None:
+            fo = self._force.step({name: x[self._col[name]] for name in FORCE_REQUIRED})
+            fx, fy, fz, fsd = fo.fx, fo.fy, fo.fz, fo.fx_sd
+            for w, name in enumerate(WHEELS):
+                row[f"est_fx_{name}"], row[f"est_fx_{name}_sd"] = fx[w], fsd[w]
+                row[f"est_fy_{name}"], row[f"est_fz_{name}"] = fy[w], fz[w]
+            for a, name in enumerate(("front", "rear")):
+                row[f"est_fy_{name}"] = fo.fy_axle[a]
+                row[f"est_fy_{name}_sd"] = fo.fy_axle_sd[a]
+            row["est_forces_valid"] = int(fo.valid)
+        if self._friction is not None:
+            ok = not reasons["friction"] and sp.valid and fo.valid
+            fz = np.maximum(fo.fz, 1.0)
+            fr = self._friction.step(-sp.kappa, -fo.fx / fz, get("brake_torque", 4), sp.vx, ok)
+            for w, name in enumerate(WHEELS):
+                row[f"est_slip_peak_{name}"], row[f"est_mu_peak_{name}"] = fr[w, 0], fr[w, 1]
+                row[f"est_slip_peak_{name}_sd"] = fr[w, 2]
+                row[f"est_mu_peak_{name}_sd"] = fr[w, 3]
+                row[f"est_friction_valid_{name}"] = int(fr[w, 4])
+        est_ok = {"speed": sp is not None and sp.valid, "forces": fo is not None and fo.valid,
+                  "friction": True}
+        for f in self.what:
+            if not reasons[f] and not est_ok[f]:
+                reasons[f] = "estimator: input missing or starting"
+            row[f"live_valid_{f}"] = int(not reasons[f])
+            row[f"live_reason_{f}"] = reasons[f]
+        done = time.perf_counter()
+        if self._pending:
+            self.latencies.append(done - np.asarray(self._pending))
+            self._pending = []
+        row["live_compute_s"] = done - started
+        self.compute.append(done - started)
+        self.steps += 1
+        self._append(row)
+
+    def _get(self, x: np.ndarray):
+        col = self._col
+
+        def get(name: str, n: int = 0):
+            if n == 0:
+                j = col.get(name)
+                return 0.0 if j is None else float(x[j])
+            return np.array([x[col[f"{name}_{w}"]] if f"{name}_{w}" in col else 0.0
+                             for w in WHEELS])
+        return get
+
+    def _reason(self, family: str, stale: np.ndarray, ages: np.ndarray) -> str:
+        tmo = None
+        parts = []
+        for i in self._family_msgs[family]:
+            if stale[i]:
+                if tmo is None:
+                    tmo = self.timeouts()
+                name = self.messages[i]
+                parts.append(f"no frame of {name} yet" if not self.frames[i] else
+                             f"stale {name} ({ages[i]:.3f} s > {tmo[i]:.3f} s)")
+        return "; ".join(parts)
+
+    def _append(self, row: dict) -> None:
+        rows = self._rows
+        if not rows:
+            self._rows = rows = {name: [] for name in row}
+        for name, v in row.items():
+            rows[name].append(v)
+        self.last_row = row
+        if len(rows["t"]) >= int(round(self.config.rate_hz)):
+            self.flush()
+
+    def flush(self) -> None:
+        """Hand the buffered task steps to the sink as one block (a Parquet row group)."""
+        if not self._rows or not self._rows["t"]:
+            return
+        block = {name: (np.asarray(v) if not name.startswith("live_reason_") else list(v))
+                 for name, v in self._rows.items()}
+        self._rows = {name: [] for name in self._rows}
+        if self.sink is not None:
+            self.sink(block)
+
+    # -- the loop -----------------------------------------------------------------------------
+    def run(self, bus, duration: float | None = None, stop=None) -> dict:
+        """Receive and estimate until ``duration`` [s of bus time], ``stop`` is set, or an error.
+
+        Parameters
+        ----------
+        bus : can.BusABC
+            An open bus.
+        duration : float or None [s]
+            Bus time to run (None: until stopped).
+        stop : threading.Event or None
+            Set to stop (e.g. the replay's end, Ctrl-C).
+
+        Returns
+        -------
+        dict
+            :meth:`summary`.
+
+        Raises
+        ------
+        LiveError
+            A bus error, or no mapped frame within ``no_match_s``.
+        """
+        import can
+
+        c = self.config
+        period = self.dt / c.speed
+        t0 = time.perf_counter()
+        wall0 = time.time()
+        self.t_start_wall = wall0
+        k = 0
+        next_tick = t0
+        next_view = t0
+        n_steps = None if duration is None else int(math.floor(duration * c.rate_hz + 1e-9)) + 1
+        try:
+            while True:
+                now = time.perf_counter()
+                if now >= next_tick:
+                    late = now - next_tick
+                    self.max_late_s = max(self.max_late_s, late)
+                    self.step(k, now)
+                    k += 1
+                    next_tick = t0 + k * period
+                    if time.perf_counter() > next_tick:
+                        self.overruns += 1
+                    if n_steps is not None and k >= n_steps or stop is not None and \
+                            stop.is_set():
+                        break
+                    if k * self.dt > c.no_match_s and not self.frames.any():
+                        raise LiveError(self._no_match_text())
+                    if self.view is not None and now >= next_view:
+                        self.view(self)
+                        next_view = now + self.view_period_s
+                    continue
+                try:
+                    msg = bus.recv(timeout=next_tick - now)
+                except can.CanError as exc:
+                    raise LiveError(f"bus error: {exc}", channel="interface") from None
+                if msg is None:
+                    continue
+                arrival_wall = msg.timestamp if 0.0 <= time.time() - msg.timestamp < 1.0 \
+                    else time.time()
+                arrival = t0 + (arrival_wall - wall0)
+                self.on_frame(msg, (arrival - t0) * c.speed, arrival)
+        finally:
+            self.flush()
+        return self.summary()
+
+    def _no_match_text(self) -> str:
+        want = ", ".join(f"{m.name} (0x{m.frame_id:X})" for m in self.decoder.messages)
+        seen = ", ".join(f"0x{i:X} x{n}" for i, n in self.frames_unmapped.most_common(8))
+        got = f"frames seen: {seen}" if seen else "no frame at all"
+        return (f"no frame of the mapped messages {want} within {self.config.no_match_s:g} s "
+                f"({got}): does the DBC match the bus, and is it the right channel?")
+
+    def summary(self) -> dict:
+        """Rates, gaps, overruns and latencies so far.
+
+        Returns
+        -------
+        dict
+            ``steps``, ``duration_s`` [s bus time], ``rates_hz`` per message [Hz],
+            ``frames``, ``unmapped_frames``, ``error_frames``, ``stale_events`` and
+            ``stale_steps`` per message, ``overruns``, ``max_late_s`` [s],
+            ``latency_s`` (``p50``, ``p99``, ``max``; frame arrival to estimate),
+            ``compute_s`` (the same of one step's computation), ``timeouts_s``.
+        """
+        dur = self.steps * self.dt
+        lat = np.concatenate(self.latencies) if self.latencies else np.zeros(0)
+        comp = np.asarray(self.compute)
+
+        def pct(a):
+            if a.size == 0:
+                return {"p50": None, "p99": None, "max": None, "n": 0}
+            return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
+                    "max": float(a.max()), "n": int(a.size)}
+        return {
+            "steps": self.steps, "rate_hz": self.config.rate_hz, "duration_s": dur,
+            "speed": self.config.speed, "what": self.what,
+            "frames": {m: int(n) for m, n in zip(self.messages, self.frames, strict=True)},
+            "rates_hz": {m: (float(n) / dur if dur > 0 else 0.0)
+                         for m, n in zip(self.messages, self.frames, strict=True)},
+            "unmapped_frames": int(sum(self.frames_unmapped.values())),
+            "error_frames": self.error_frames,
+            "stale_events": dict(self.stale_events), "stale_steps": dict(self.gaps),
+            "overruns": self.overruns, "max_late_s": self.max_late_s,
+            "latency_s": pct(lat), "compute_s": pct(comp),
+            "timeouts_s": dict(zip(self.messages, map(float, self.timeouts()), strict=True)),
+        }
