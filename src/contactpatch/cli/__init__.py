@@ -26,7 +26,7 @@ app = typer.Typer(
 )
 
 _GROUPS = ("tyre", "bench", "sensors", "estimate", "convert", "smart_tyre", "report", "demo",
-           "campaign", "warmup")
+           "campaign", "warmup", "live", "replay")
 
 
 def _version(value: bool) -> None:

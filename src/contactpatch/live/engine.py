@@ -107,10 +107,6 @@ class LiveEngine:
     sink : callable, optional
         ``sink(block)`` with a dict of column -> array, every second of task steps and at the
         end (:mod:`contactpatch.live.writer`).
-    view : callable, optional
-        ``view(engine)`` at most every ``view_period_s`` of wall time.
-    view_period_s : float [s]
-        Refresh period of ``view`` (0.1: 10 Hz).
 
     Raises
     ------
@@ -119,8 +115,7 @@ class LiveEngine:
     """
 
     def __init__(self, decoder: LiveDecoder, vehicle: VehicleParams | None = None,
-                 config: LiveConfig | None = None, sink=None, view=None,
-                 view_period_s: float = 0.1):
+                 config: LiveConfig | None = None, sink=None):
         self.config = c = config or LiveConfig()
         if not (c.rate_hz > 0 and math.isfinite(c.rate_hz)):
             raise InputError(f"--rate must be a positive number of Hz, got {c.rate_hz}",
@@ -136,7 +131,7 @@ class LiveEngine:
         self.decoder = decoder
         self.vehicle = vehicle or load_vehicle()
         self.dt = 1.0 / c.rate_hz
-        self.sink, self.view, self.view_period_s = sink, view, view_period_s
+        self.sink = sink
         self.columns = list(decoder.columns)
         self._col = {name: j for j, name in enumerate(self.columns)}
         for fam in self.what:
@@ -157,6 +152,7 @@ class LiveEngine:
                                         for x in _FAMILY_NEEDS[f] if x in self._col})
                              for f in self.what}
         self.values = np.full(len(self.columns), np.nan)
+        self._tmo = None
         self._last = np.full(len(self.messages), -np.inf)   # bus time of the last frame
         self._periods = [[] for _ in self.messages]
         self.frames = np.zeros(len(self.messages), np.int64)
@@ -165,6 +161,7 @@ class LiveEngine:
         self.overruns = 0
         self.max_late_s = 0.0
         self.steps = 0
+        self.interrupted = False
         self.latencies: list[np.ndarray] = []
         self.compute: list[float] = []
         self._pending: list[float] = []
@@ -174,6 +171,17 @@ class LiveEngine:
         self.gaps: Counter = Counter()      # message -> steps stale
         self._stale_prev = np.zeros(len(self.messages), bool)
         self.stale_events: Counter = Counter()
+        self._warm()
+
+    def _warm(self) -> None:
+        """One step on empty inputs, then fresh estimators: the kernels are loaded (or
+        compiled) before the clock starts, not in the first task step."""
+        self.step(0, time.perf_counter())
+        self._make_estimators()
+        self._rows, self.last_row, self.steps, self.compute = {}, {}, 0, []
+        self.gaps.clear()
+        self.stale_events.clear()
+        self._stale_prev[:] = False
 
     # -- estimators ---------------------------------------------------------------------------
     def _make_estimators(self) -> None:
@@ -253,7 +261,9 @@ class LiveEngine:
         """
         t = k * self.dt
         ages = t - self._last
-        stale = ages > self.timeouts()
+        if k % 200 == 0 or self._tmo is None:
+            self._tmo = self.timeouts()
+        stale = ages > self._tmo
         self.gaps.update(self.messages[i] for i in np.flatnonzero(stale & (self.frames > 0)))
         for i in np.flatnonzero(stale & ~self._stale_prev & (self.frames > 0)):
             self.stale_events[self.messages[i]] += 1
@@ -325,12 +335,10 @@ class LiveEngine:
         return get
 
     def _reason(self, family: str, stale: np.ndarray, ages: np.ndarray) -> str:
-        tmo = None
+        tmo = self._tmo
         parts = []
         for i in self._family_msgs[family]:
             if stale[i]:
-                if tmo is None:
-                    tmo = self.timeouts()
                 name = self.messages[i]
                 parts.append(f"no frame of {name} yet" if not self.frames[i] else
                              f"stale {name} ({ages[i]:.3f} s > {tmo[i]:.3f} s)")
@@ -357,7 +365,8 @@ class LiveEngine:
             self.sink(block)
 
     # -- the loop -----------------------------------------------------------------------------
-    def run(self, bus, duration: float | None = None, stop=None) -> dict:
+    def run(self, bus, duration: float | None = None, stop=None,
+            t0: float | None = None) -> dict:
         """Receive and estimate until ``duration`` [s of bus time], ``stop`` is set, or an error.
 
         Parameters
@@ -368,6 +377,8 @@ class LiveEngine:
             Bus time to run (None: until stopped).
         stop : threading.Event or None
             Set to stop (e.g. the replay's end, Ctrl-C).
+        t0 : float or None [s]
+            ``time.perf_counter`` of bus time 0 (a replay's first frame); default now.
 
         Returns
         -------
@@ -383,12 +394,11 @@ class LiveEngine:
 
         c = self.config
         period = self.dt / c.speed
-        t0 = time.perf_counter()
-        wall0 = time.time()
+        t0 = time.perf_counter() if t0 is None else t0
+        wall0 = time.time() - (time.perf_counter() - t0)
         self.t_start_wall = wall0
         k = 0
         next_tick = t0
-        next_view = t0
         n_steps = None if duration is None else int(math.floor(duration * c.rate_hz + 1e-9)) + 1
         try:
             while True:
@@ -406,9 +416,6 @@ class LiveEngine:
                         break
                     if k * self.dt > c.no_match_s and not self.frames.any():
                         raise LiveError(self._no_match_text())
-                    if self.view is not None and now >= next_view:
-                        self.view(self)
-                        next_view = now + self.view_period_s
                     continue
                 try:
                     msg = bus.recv(timeout=next_tick - now)
@@ -420,6 +427,8 @@ class LiveEngine:
                     else time.time()
                 arrival = t0 + (arrival_wall - wall0)
                 self.on_frame(msg, (arrival - t0) * c.speed, arrival)
+        except KeyboardInterrupt:
+            self.interrupted = True     # Ctrl-C: a normal end, the summary follows
         finally:
             self.flush()
         return self.summary()
@@ -454,7 +463,7 @@ class LiveEngine:
                     "max": float(a.max()), "n": int(a.size)}
         return {
             "steps": self.steps, "rate_hz": self.config.rate_hz, "duration_s": dur,
-            "speed": self.config.speed, "what": self.what,
+            "speed": self.config.speed, "what": self.what, "interrupted": self.interrupted,
             "frames": {m: int(n) for m, n in zip(self.messages, self.frames, strict=True)},
             "rates_hz": {m: (float(n) / dur if dur > 0 else 0.0)
                          for m, n in zip(self.messages, self.frames, strict=True)},

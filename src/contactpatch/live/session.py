@@ -1,0 +1,161 @@
+"""One ``live`` run: the bus opened, the replay thread, the estimators, the Parquet output.
+
+:func:`run_live` is what ``contactpatch live`` calls (and the tests): it opens the interface
+with python-can, and with ``replay`` a second handle on the same virtual channel from which a
+:class:`~contactpatch.live.replay.Replayer` thread plays the log (python-can's ``virtual``
+interface connects buses inside one process only: no network traffic); it runs the
+:class:`~contactpatch.live.engine.LiveEngine` and writes its blocks to a
+:class:`~contactpatch.live.writer.LiveParquetWriter`; the summary (rates, gaps, overruns,
+latency p50/p99) goes into the output's metadata and is returned.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import threading
+import time
+from pathlib import Path
+
+from contactpatch.live.decode import LiveDecoder
+from contactpatch.live.engine import LiveConfig, LiveEngine, LiveError
+
+__all__ = ["open_bus", "run_live"]
+
+
+def open_bus(interface: str, channel: str, **kwargs):
+    """A python-can bus, or a :class:`~contactpatch.live.engine.LiveError` saying why not.
+
+    Parameters
+    ----------
+    interface : str
+        python-can interface name (``virtual``, ``socketcan``, ``pcan``, ``vector``, ...).
+    channel : str
+        Its channel (``can0``, ``vcan0``, ``PCAN_USBBUS1``, any name for ``virtual``).
+    **kwargs
+        Passed to ``can.Bus``.
+
+    Returns
+    -------
+    can.BusABC
+        The open bus.
+
+    Raises
+    ------
+    LiveError
+        An unknown interface, or one that does not open (unplugged, no such device).
+    """
+    import can
+
+    if interface == "virtual":
+        kwargs.setdefault("preserve_timestamps", False)
+    try:
+        return can.Bus(interface=interface, channel=channel, **kwargs)
+    except (can.CanError, OSError, ValueError, ImportError, NotImplementedError) as exc:
+        raise LiveError(f"cannot open CAN interface {interface!r} channel {channel!r}: "
+                        f"{type(exc).__name__}: {exc}"[:400], channel="interface") from None
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveConfig,
+             vehicle=None, out: Path | None = None, duration: float | None = None,
+             replay: Path | None = None, replay_options: dict | None = None,
+             stop: threading.Event | None = None, on_engine=None) -> dict:
+    """Run the online estimators until the duration, the replay's end or ``stop``.
+
+    Parameters
+    ----------
+    decoder : LiveDecoder
+        DBC and channel map.
+    interface, channel : str
+        The bus (with ``replay``: ``virtual`` and any channel name).
+    config : LiveConfig
+        Task rate, families, time scale of a replay (``config.speed``).
+    vehicle : VehicleParams, optional
+        The believed vehicle.
+    out : pathlib.Path, optional
+        Parquet output (a row group a second).
+    duration : float or None [s]
+        Bus time to run (None: until the replay ends or ``stop``).
+    replay : pathlib.Path, optional
+        A log played onto the bus from a thread of this process.
+    replay_options : dict, optional
+        ``drop``, ``jitter_s``, ``seed``, ``loop`` of the :class:`Replayer`.
+    stop : threading.Event, optional
+        Set to stop (Ctrl-C).
+    on_engine : callable, optional
+        ``on_engine(engine)`` once the engine exists (the terminal view).
+
+    Returns
+    -------
+    dict
+        The engine's summary plus ``replay`` (frames sent, dropped) when replaying.
+
+    Raises
+    ------
+    LiveError
+        Bus errors, no matching traffic.
+    """
+    from contactpatch import __version__
+    from contactpatch.live.replay import Replayer, read_frames
+    from contactpatch.live.writer import LiveParquetWriter
+    from contactpatch.vehicle.params import load_vehicle
+
+    vehicle = vehicle or load_vehicle()
+    frames = read_frames(replay) if replay is not None else None
+    if replay is not None and interface != "virtual":
+        raise LiveError("--replay plays the log inside this process: use --interface virtual "
+                        "(to feed another process, run `contactpatch replay` on a shared bus)",
+                        channel="interface")
+    meta = {"sample_rate_hz": config.rate_hz, "live": {
+        "interface": interface, "channel": channel, "what": list(config.what),
+        "timeout_factor": config.timeout_factor, "speed": config.speed,
+        "dbc": [{"file": str(p), "sha256": _sha256(p)} for p in decoder.dbc_paths],
+        "channel_map": decoder.cmap.record(), "sources": decoder.source,
+        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
+        "vehicle": vehicle.to_dict(), "contactpatch_version": __version__}
+    if replay is not None:
+        meta["live"]["replay"] = {"file": str(replay), "sha256": _sha256(replay),
+                                  "t0_log_s": float(frames[0].timestamp),
+                                  **{k: v for k, v in (replay_options or {}).items()}}
+    writer = LiveParquetWriter(out, meta) if out is not None else None
+    engine = LiveEngine(decoder, vehicle, config, sink=writer.write if writer else None)
+    if on_engine is not None:
+        on_engine(engine)
+    bus = open_bus(interface, channel)
+    player = None
+    try:
+        stop = stop or threading.Event()
+        if frames is not None:
+            tx = open_bus(interface, channel)
+            opts = dict(replay_options or {})
+            t0 = time.perf_counter() + 0.02
+            player = Replayer(tx, frames, speed=config.speed, t0=t0, **opts)
+            player.start()
+            watcher = threading.Thread(target=lambda: (player.done.wait(), stop.set()),
+                                       daemon=True)
+            watcher.start()
+            summary = engine.run(bus, duration, stop, t0=t0)
+        else:
+            summary = engine.run(bus, duration, stop)
+    except LiveError:
+        summary = None
+        raise
+    finally:
+        if player is not None:
+            player.stop()
+            player.join(timeout=2.0)
+            player.bus.shutdown()
+        bus.shutdown()
+        if writer is not None:
+            final = dict(meta)
+            final["live"] = {**meta["live"], "summary": summary or engine.summary()}
+            writer.close(final)
+    if player is not None:
+        summary["replay"] = {"sent": player.sent, "dropped": player.dropped,
+                             "error": player.error}
+        if player.error:
+            raise LiveError(player.error, channel="interface")
+    return summary
