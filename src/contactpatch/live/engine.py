@@ -17,6 +17,12 @@ estimators once on the latest values:
   the task step that first uses it: p50 and p99 in the summary and the output metadata. It
   includes the wait for the next task instant (up to one period, by design of a fixed-rate
   task) and the step's own computation (``live_compute_s``), reported apart.
+* **phase.** With ``phase_lock`` (the default) the task instants keep their period but move,
+  once a second, to ``phase_margin_s`` after the usual arrival phase of the lead message (the
+  one carrying the wheel speeds; circular mean of the last second's arrivals, used when they
+  cluster), plus the 90th percentile of their lateness against that phase: a fresh wheel-speed frame is used within a fraction of a millisecond instead of
+  waiting up to one period. Between two steps where the phase moves, the interval differs
+  from ``1/rate_hz`` by less than half a period (the ``t`` column shows it).
 * **overruns.** A step that ends after the next task instant is an overrun; the loop then
   runs the missed steps back to back (the estimators' sample time stays ``1/rate_hz``).
 * **no matching traffic.** No mapped frame within ``no_match_s`` of the start is an error
@@ -52,6 +58,9 @@ __all__ = ["LiveConfig", "LiveEngine", "LiveError", "FAMILIES", "DEFAULT_TIMEOUT
 FAMILIES = ("speed", "forces", "friction")
 """Estimator families of ``live --what``."""
 
+WARM_S = 1.2
+"""[s] Synthetic run before the start (:meth:`LiveEngine._warm`)."""
+
 DEFAULT_TIMEOUT_S = 0.1
 """[s] Timeout of a message whose cycle is neither in the DBC nor measured yet."""
 
@@ -83,6 +92,10 @@ class LiveConfig:
         Time scale of a replayed bus (bus time = wall time x speed); 1 on a real bus.
     compensate : bool
         The ESC's compensations in the estimators (production-profile sensors).
+    phase_lock : bool
+        Move the task instants to just after the lead message's arrivals (module docstring).
+    phase_margin_s : float [s of wall time]
+        How long after the lead message's usual arrival a task step starts.
     """
 
     rate_hz: float = 200.0
@@ -91,6 +104,8 @@ class LiveConfig:
     no_match_s: float = 2.0
     speed: float = 1.0
     compensate: bool = False
+    phase_lock: bool = True
+    phase_margin_s: float = 3e-4
 
 
 class LiveEngine:
@@ -153,6 +168,10 @@ class LiveEngine:
                              for f in self.what}
         self.values = np.full(len(self.columns), np.nan)
         self._tmo = None
+        self.offset = 0.0               # phase of the task instants [s of bus time]
+        self._lead = self._msg_index[decoder.message_of["omega_fl"]] \
+            if "omega_fl" in self._col else 0
+        self._lead_times: list[float] = []
         self._last = np.full(len(self.messages), -np.inf)   # bus time of the last frame
         self._periods = [[] for _ in self.messages]
         self.frames = np.zeros(len(self.messages), np.int64)
@@ -162,23 +181,42 @@ class LiveEngine:
         self.max_late_s = 0.0
         self.steps = 0
         self.interrupted = False
+        self.phase_shifts = 0
         self.latencies: list[np.ndarray] = []
         self.compute: list[float] = []
         self._pending: list[float] = []
         self._make_estimators()
-        self._rows: dict[str, list] = {}
-        self.last_row: dict = {}
+        self._layout()
+        self._last_reason: dict = {}
         self.gaps: Counter = Counter()      # message -> steps stale
         self._stale_prev = np.zeros(len(self.messages), bool)
         self.stale_events: Counter = Counter()
         self._warm()
 
     def _warm(self) -> None:
-        """One step on empty inputs, then fresh estimators: the kernels are loaded (or
-        compiled) before the clock starts, not in the first task step."""
-        self.step(0, time.perf_counter())
+        """WARM_S of steps on synthetic inputs (a noisy steady run), then fresh estimators:
+        the kernels, and the once-only work of the first seconds (the force estimator's
+        choice of its wheel filter), are loaded before the clock starts, not in a task
+        step."""
+        rng = np.random.default_rng(0)
+        base = np.zeros(len(self.columns))
+        for name, j in self._col.items():
+            base[j] = 25.0 / self.vehicle.rw if name.startswith("omega_") else 0.0
+        self._last[:] = 0.0
+        sink, self.sink = self.sink, None
+        for k in range(int(WARM_S * self.config.rate_hz)):
+            self.values[:] = base + 0.05 * rng.standard_normal(base.size)
+            self._last[:] = k * self.dt
+            self.step(k, time.perf_counter())
+        if self._friction is not None:    # its kernel runs only in braking: load it now
+            self._friction.warm()
+        self.values[:] = np.nan
+        self._last[:] = -np.inf
+        self.latencies, self._pending = [], []
+        self.sink = sink
         self._make_estimators()
-        self._rows, self.last_row, self.steps, self.compute = {}, {}, 0, []
+        self._r, self.steps, self.compute = 0, 0, []
+        self._reasons = {f: [] for f in self.what}
         self.gaps.clear()
         self.stale_events.clear()
         self._stale_prev[:] = False
@@ -243,10 +281,69 @@ class LiveEngine:
             self._periods[i].append(t_bus - self._last[i])
         self.frames[i] += 1
         self._last[i] = t_bus
+        if i == self._lead and len(self._lead_times) < 400:
+            self._lead_times.append(t_bus)
         col = self._col
         for name, v in vals:
             self.values[col[name]] = v
         self._pending.append(arrival)
+
+    # -- output layout ------------------------------------------------------------------------
+    def _layout(self) -> None:
+        """Column names of the output and their slots in the block of one second."""
+        w4 = list(WHEELS)
+        names = ["t", *self.columns, *(f"age_{m}" for m in self.messages)]
+        self._slot: dict[str, int] = {}
+
+        def group(key, cols):
+            self._slot[key] = len(names)
+            names.extend(cols)
+        if "speed" in self.what:
+            group("speed", ["est_vx", "est_vx_sd", *(f"est_kappa_{w}" for w in w4),
+                            *(f"est_kappa_{w}_sd" for w in w4), "est_speed_valid",
+                            *(f"qual_omega_{w}" for w in w4)])
+        if "forces" in self.what:
+            group("forces", [*(f"est_fx_{w}" for w in w4), *(f"est_fx_{w}_sd" for w in w4),
+                             *(f"est_fy_{w}" for w in w4), *(f"est_fz_{w}" for w in w4),
+                             "est_fy_front", "est_fy_rear", "est_fy_front_sd",
+                             "est_fy_rear_sd", "est_forces_valid"])
+        if "friction" in self.what:
+            group("friction", [*(f"est_slip_peak_{w}" for w in w4),
+                               *(f"est_mu_peak_{w}" for w in w4),
+                               *(f"est_slip_peak_{w}_sd" for w in w4),
+                               *(f"est_mu_peak_{w}_sd" for w in w4),
+                               *(f"est_friction_valid_{w}" for w in w4)])
+        group("valid", [f"live_valid_{f}" for f in self.what])
+        group("compute", ["live_compute_s"])
+        self.names = names
+        self._ints = {j for j, n in enumerate(names) if n.startswith(
+            ("qual_", "live_valid_")) or n.endswith("_valid") or "friction_valid" in n}
+        self._n_rows = max(int(round(self.config.rate_hz)), 1)
+        self._block = np.zeros((self._n_rows, len(names)))
+        self._reasons = {f: [] for f in self.what}
+        self._r = 0
+        n_in = len(self.columns)
+        self._pad = np.zeros(n_in + 1)          # inputs, and a 0 for an unmapped channel
+        col = self._col
+
+        def idx(names_):
+            return np.array([col.get(n, n_in) for n in names_])
+        self._ix_speed = idx([*wheel_channels("omega"), "ax", "yaw_rate", "steer_angle",
+                              *wheel_channels("brake_torque"), *wheel_channels("drive_torque")])
+        self._ix_force = idx(FORCE_REQUIRED)
+        self._ix_brake = idx(wheel_channels("brake_torque"))
+
+    @property
+    def last_row(self) -> dict:
+        """The last task step's output as a dict (for the terminal view)."""
+        r = (self._r - 1) % self._n_rows
+        if self.steps == 0:
+            return {}
+        row = dict(zip(self.names, self._block[r].tolist(), strict=True))
+        for f in self.what:
+            rs = self._reasons[f]
+            row[f"live_reason_{f}"] = rs[-1] if rs else self._last_reason.get(f, "")
+        return row
 
     # -- one task step ------------------------------------------------------------------------
     def step(self, k: int, started: float) -> None:
@@ -259,80 +356,67 @@ class LiveEngine:
         started : float [s]
             ``time.perf_counter`` when the step started (for its computation time).
         """
-        t = k * self.dt
+        t = k * self.dt + self.offset
         ages = t - self._last
         if k % 200 == 0 or self._tmo is None:
             self._tmo = self.timeouts()
         stale = ages > self._tmo
-        self.gaps.update(self.messages[i] for i in np.flatnonzero(stale & (self.frames > 0)))
-        for i in np.flatnonzero(stale & ~self._stale_prev & (self.frames > 0)):
-            self.stale_events[self.messages[i]] += 1
+        seen = self.frames > 0
+        if stale.any():
+            self.gaps.update(self.messages[i] for i in np.flatnonzero(stale & seen))
+            for i in np.flatnonzero(stale & ~self._stale_prev & seen):
+                self.stale_events[self.messages[i]] += 1
         self._stale_prev = stale
-        x = self.values.copy()
-        x[stale[self._msg_of_col]] = np.nan
-        row = {"t": t}
-        for j, name in enumerate(self.columns):
-            row[name] = self.values[j]
-        for i, name in enumerate(self.messages):
-            row[f"age_{name}"] = ages[i] if np.isfinite(ages[i]) else t
+        x = self._pad
+        n_in = len(self.columns)
+        x[:n_in] = self.values
+        x[:n_in][stale[self._msg_of_col]] = np.nan
+        row = self._block[self._r]
+        row[0] = t
+        row[1:1 + n_in] = self.values
+        row[1 + n_in:1 + n_in + len(ages)] = np.where(seen, ages, t)
         reasons = {f: self._reason(f, stale, ages) for f in self.what}
-        get = self._get(x)
         sp = fo = None
         if self._speed is not None:
-            sp = self._speed.step(get("omega", 4), get("ax"), get("yaw_rate"),
-                                  get("steer_angle"), get("brake_torque", 4),
-                                  get("drive_torque", 4))
-            row["est_vx"], row["est_vx_sd"] = sp.vx, sp.vx_sd
-            for w, name in enumerate(WHEELS):
-                row[f"est_kappa_{name}"] = sp.kappa[w]
-                row[f"est_kappa_{name}_sd"] = sp.kappa_sd[w]
-                row[f"qual_omega_{name}"] = int(sp.qual[w])
-            row["est_speed_valid"] = int(sp.valid)
+            u = x[self._ix_speed]
+            sp = self._speed.step(u[0:4], u[4], u[5], u[6], u[7:11], u[11:15])
+            j = self._slot["speed"]
+            row[j], row[j + 1] = sp.vx, sp.vx_sd
+            row[j + 2:j + 6], row[j + 6:j + 10] = sp.kappa, sp.kappa_sd
+            row[j + 10] = sp.valid
+            row[j + 11:j + 15] = sp.qual
         if self._force is not None:
-            fo = self._force.step({name: x[self._col[name]] for name in FORCE_REQUIRED})
-            fx, fy, fz, fsd = fo.fx, fo.fy, fo.fz, fo.fx_sd
-            for w, name in enumerate(WHEELS):
-                row[f"est_fx_{name}"], row[f"est_fx_{name}_sd"] = fx[w], fsd[w]
-                row[f"est_fy_{name}"], row[f"est_fz_{name}"] = fy[w], fz[w]
-            for a, name in enumerate(("front", "rear")):
-                row[f"est_fy_{name}"] = fo.fy_axle[a]
-                row[f"est_fy_{name}_sd"] = fo.fy_axle_sd[a]
-            row["est_forces_valid"] = int(fo.valid)
+            fo = self._force.step(dict(zip(FORCE_REQUIRED, x[self._ix_force].tolist(),
+                                           strict=True)))
+            j = self._slot["forces"]
+            row[j:j + 4], row[j + 4:j + 8] = fo.fx, fo.fx_sd
+            row[j + 8:j + 12], row[j + 12:j + 16] = fo.fy, fo.fz
+            row[j + 16:j + 18], row[j + 18:j + 20] = fo.fy_axle, fo.fy_axle_sd
+            row[j + 20] = fo.valid
         if self._friction is not None:
             ok = not reasons["friction"] and sp.valid and fo.valid
-            fz = np.maximum(fo.fz, 1.0)
-            fr = self._friction.step(-sp.kappa, -fo.fx / fz, get("brake_torque", 4), sp.vx, ok)
-            for w, name in enumerate(WHEELS):
-                row[f"est_slip_peak_{name}"], row[f"est_mu_peak_{name}"] = fr[w, 0], fr[w, 1]
-                row[f"est_slip_peak_{name}_sd"] = fr[w, 2]
-                row[f"est_mu_peak_{name}_sd"] = fr[w, 3]
-                row[f"est_friction_valid_{name}"] = int(fr[w, 4])
+            fr = self._friction.step(-sp.kappa, -fo.fx / np.maximum(fo.fz, 1.0),
+                                     x[self._ix_brake], sp.vx, ok)
+            j = self._slot["friction"]
+            row[j:j + 20] = fr.T.ravel()
         est_ok = {"speed": sp is not None and sp.valid, "forces": fo is not None and fo.valid,
                   "friction": True}
-        for f in self.what:
+        j = self._slot["valid"]
+        for i, f in enumerate(self.what):
             if not reasons[f] and not est_ok[f]:
                 reasons[f] = "estimator: input missing or starting"
-            row[f"live_valid_{f}"] = int(not reasons[f])
-            row[f"live_reason_{f}"] = reasons[f]
+            row[j + i] = not reasons[f]
+            self._reasons[f].append(reasons[f])
         done = time.perf_counter()
         if self._pending:
             self.latencies.append(done - np.asarray(self._pending))
             self._pending = []
-        row["live_compute_s"] = done - started
+        row[self._slot["compute"]] = done - started
         self.compute.append(done - started)
         self.steps += 1
-        self._append(row)
-
-    def _get(self, x: np.ndarray):
-        col = self._col
-
-        def get(name: str, n: int = 0):
-            if n == 0:
-                j = col.get(name)
-                return 0.0 if j is None else float(x[j])
-            return np.array([x[col[f"{name}_{w}"]] if f"{name}_{w}" in col else 0.0
-                             for w in WHEELS])
-        return get
+        self._r += 1
+        if self._r == self._n_rows:
+            self.flush()
 
     def _reason(self, family: str, stale: np.ndarray, ages: np.ndarray) -> str:
         tmo = self._tmo
@@ -344,23 +428,19 @@ class LiveEngine:
                              f"stale {name} ({ages[i]:.3f} s > {tmo[i]:.3f} s)")
         return "; ".join(parts)
 
-    def _append(self, row: dict) -> None:
-        rows = self._rows
-        if not rows:
-            self._rows = rows = {name: [] for name in row}
-        for name, v in row.items():
-            rows[name].append(v)
-        self.last_row = row
-        if len(rows["t"]) >= int(round(self.config.rate_hz)):
-            self.flush()
-
     def flush(self) -> None:
         """Hand the buffered task steps to the sink as one block (a Parquet row group)."""
-        if not self._rows or not self._rows["t"]:
+        n = self._r
+        if n == 0:
             return
-        block = {name: (np.asarray(v) if not name.startswith("live_reason_") else list(v))
-                 for name, v in self._rows.items()}
-        self._rows = {name: [] for name in self._rows}
+        b = self._block[:n]
+        block = {name: (b[:, j].astype(np.int8) if j in self._ints else b[:, j].copy())
+                 for j, name in enumerate(self.names)}
+        for f in self.what:
+            block[f"live_reason_{f}"] = self._reasons[f]
+            self._last_reason[f] = self._reasons[f][-1] if self._reasons[f] else ""
+            self._reasons[f] = []
+        self._r = 0
         if self.sink is not None:
             self.sink(block)
 
@@ -393,7 +473,6 @@ class LiveEngine:
         import can
 
         c = self.config
-        period = self.dt / c.speed
         t0 = time.perf_counter() if t0 is None else t0
         wall0 = time.time() - (time.perf_counter() - t0)
         self.t_start_wall = wall0
@@ -408,7 +487,9 @@ class LiveEngine:
                     self.max_late_s = max(self.max_late_s, late)
                     self.step(k, now)
                     k += 1
-                    next_tick = t0 + k * period
+                    if k % self._n_rows == 0 and c.phase_lock:
+                        self._lock_phase()
+                    next_tick = t0 + (k * self.dt + self.offset) / c.speed
                     if time.perf_counter() > next_tick:
                         self.overruns += 1
                     if n_steps is not None and k >= n_steps or stop is not None and \
@@ -432,6 +513,27 @@ class LiveEngine:
         finally:
             self.flush()
         return self.summary()
+
+    def _lock_phase(self) -> None:
+        """Move the task instants to ``phase_margin_s`` after the usual arrival of the lead
+        message (the wheel speeds), from the last second's arrivals (module docstring)."""
+        times = np.asarray(self._lead_times)
+        self._lead_times = []
+        if times.size < 10:
+            return
+        ang = 2.0 * np.pi * np.mod(times, self.dt) / self.dt
+        z = np.exp(1j * ang).mean()
+        if abs(z) < 0.5:            # no dominant phase: arrivals spread over the period
+            return
+        phase = (np.angle(z) % (2.0 * np.pi)) * self.dt / (2.0 * np.pi)
+        # late arrivals (jitter of the sender and of this process): wait for 90 % of them
+        dev = (np.mod(times, self.dt) - phase + 0.5 * self.dt) % self.dt - 0.5 * self.dt
+        margin = min(max(float(np.quantile(dev, 0.9)), 0.0)
+                     + self.config.phase_margin_s * self.config.speed, 0.5 * self.dt)
+        target = phase + margin
+        shift = (target - self.offset + 0.5 * self.dt) % self.dt - 0.5 * self.dt
+        self.offset += shift
+        self.phase_shifts += 1
 
     def _no_match_text(self) -> str:
         want = ", ".join(f"{m.name} (0x{m.frame_id:X})" for m in self.decoder.messages)
@@ -471,6 +573,7 @@ class LiveEngine:
             "error_frames": self.error_frames,
             "stale_events": dict(self.stale_events), "stale_steps": dict(self.gaps),
             "overruns": self.overruns, "max_late_s": self.max_late_s,
+            "phase_offset_s": self.offset, "phase_shifts": self.phase_shifts,
             "latency_s": pct(lat), "compute_s": pct(comp),
             "timeouts_s": dict(zip(self.messages, map(float, self.timeouts()), strict=True)),
         }

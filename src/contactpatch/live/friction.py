@@ -65,6 +65,10 @@ class OnlineFriction:
         self._held = np.tile([FILL, FILL, FILL_SD, FILL_SD, NONE], (4, 1)).astype(float)
         self.events = [0] * 4
 
+    def warm(self) -> None:
+        """Run the identification kernel once on a throwaway estimator (loads it)."""
+        FrictionPeakEstimator(config=self.config).step(0.02, 0.2)
+
     def step(self, lam: np.ndarray, mu: np.ndarray, brake: np.ndarray, v: float,
              ok: bool) -> np.ndarray:
         """Advance every wheel by one task step.

@@ -12,6 +12,7 @@ latency p50/p99) goes into the output's metadata and is returned.
 from __future__ import annotations
 
 import hashlib
+import sys
 import threading
 import time
 from pathlib import Path
@@ -19,7 +20,11 @@ from pathlib import Path
 from contactpatch.live.decode import LiveDecoder
 from contactpatch.live.engine import LiveConfig, LiveEngine, LiveError
 
-__all__ = ["open_bus", "run_live"]
+__all__ = ["open_bus", "run_live", "SWITCH_INTERVAL_S"]
+
+SWITCH_INTERVAL_S = 0.0005
+"""[s] Interpreter switch interval during a run (Python's default 5 ms would let another
+thread hold the task loop up by a whole task period)."""
 
 
 def open_bus(interface: str, channel: str, **kwargs):
@@ -121,11 +126,14 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
                                   "t0_log_s": float(frames[0].timestamp),
                                   **{k: v for k, v in (replay_options or {}).items()}}
     writer = LiveParquetWriter(out, meta) if out is not None else None
-    engine = LiveEngine(decoder, vehicle, config, sink=writer.write if writer else None)
+    engine = LiveEngine(decoder, vehicle, config, sink=writer.put if writer else None)
     if on_engine is not None:
         on_engine(engine)
     bus = open_bus(interface, channel)
     player = None
+    switch = sys.getswitchinterval()
+    # the replay (and view) threads hand the interpreter back to the task loop within 0.5 ms
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     try:
         stop = stop or threading.Event()
         if frames is not None:
@@ -149,6 +157,7 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
             player.join(timeout=2.0)
             player.bus.shutdown()
         bus.shutdown()
+        sys.setswitchinterval(switch)
         if writer is not None:
             final = dict(meta)
             final["live"] = {**meta["live"], "summary": summary or engine.summary()}

@@ -18,6 +18,8 @@ from __future__ import annotations
 import io
 import json
 import os
+import queue
+import threading
 from pathlib import Path
 
 import pyarrow as pa
@@ -201,6 +203,10 @@ def _shift_row_group(rg: list, shift: int, ordinal: int) -> None:
 class LiveParquetWriter:
     """Parquet written a block at a time, readable after every block (module docstring).
 
+    Blocks handed to :meth:`put` are encoded and written by a background thread (pyarrow
+    encodes without the interpreter lock), so the task loop never waits for the disk;
+    :meth:`write` does the same work in the caller's thread.
+
     Parameters
     ----------
     path : pathlib.Path
@@ -210,6 +216,9 @@ class LiveParquetWriter:
     """
 
     def __init__(self, path: Path, meta: dict):
+        self._queue: queue.Queue | None = None
+        self._thread: threading.Thread | None = None
+        self.error: BaseException | None = None
         self.path = Path(path)
         self.meta = dict(meta)
         self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o644)
@@ -225,6 +234,32 @@ class LiveParquetWriter:
         meta = dict(meta)
         meta["columns"] = column_metadata(names, meta.get("columns"))
         return json.dumps(meta, default=str).encode()
+
+    def put(self, block: dict) -> None:
+        """Queue one block for the background thread (started on the first call).
+
+        Parameters
+        ----------
+        block : dict of str to array_like
+            Columns of equal length.
+        """
+        if self._queue is None:
+            self._queue = queue.Queue()
+            self._thread = threading.Thread(target=self._drain, daemon=True,
+                                            name="live-parquet")
+            self._thread.start()
+        self._queue.put(block)
+
+    def _drain(self) -> None:
+        while True:
+            block = self._queue.get()
+            if block is None:
+                return
+            try:
+                self.write(block)
+            except BaseException as exc:  # reported by close()
+                self.error = exc
+                return
 
     def write(self, block: dict) -> None:
         """Append one block as a row group and rewrite the footer.
@@ -322,7 +357,12 @@ class LiveParquetWriter:
         meta : dict, optional
             The final contactpatch metadata.
         """
+        if self._queue is not None:
+            self._queue.put(None)
+            self._thread.join()
         if meta is not None:
             self.set_meta(meta)
         os.fsync(self._fd)
         os.close(self._fd)
+        if self.error is not None:
+            raise OSError(f"writing {self.path} failed: {self.error}")

@@ -1,0 +1,101 @@
+"""The terminal view of ``contactpatch live``: a rich Live table refreshed at most 10 times a
+second, from its own thread (it reads the engine's last row and counters; it never runs in the
+task loop). Shown only on a terminal."""
+
+from __future__ import annotations
+
+import threading
+
+__all__ = ["LiveView"]
+
+REFRESH_HZ = 10.0
+"""[Hz] Largest refresh rate of the view."""
+
+
+class LiveView:
+    """Speed, slip per wheel, forces, friction-peak status, input rates, stale messages.
+
+    Parameters
+    ----------
+    console : rich.console.Console
+        Where to draw.
+    stop : threading.Event
+        Set when the run ends.
+    """
+
+    def __init__(self, console, stop: threading.Event):
+        self.console, self.stop = console, stop
+        self.engine = None
+        self._live = None
+        self._thread = None
+
+    def attach(self, engine) -> None:
+        """Start drawing ``engine`` (called once it exists).
+
+        Parameters
+        ----------
+        engine : contactpatch.live.engine.LiveEngine
+            The running engine.
+        """
+        from rich.live import Live
+
+        self.engine = engine
+        self._live = Live(self._render(), console=self.console, auto_refresh=False,
+                          transient=False)
+        self._live.start()
+        self._thread = threading.Thread(target=self._loop, daemon=True, name="live-view")
+        self._thread.start()
+
+    def _loop(self) -> None:
+        while not self.stop.wait(1.0 / REFRESH_HZ):
+            self._live.update(self._render(), refresh=True)
+
+    def _render(self):
+        from rich.table import Table
+
+        e = self.engine
+        row = dict(e.last_row) if e is not None else {}
+        t = Table(title=f"contactpatch live  t = {row.get('t', 0.0):.2f} s", expand=False)
+        t.add_column("")
+        for w in ("FL", "FR", "RL", "RR"):
+            t.add_column(w, justify="right")
+
+        def wheels(stem, fmt):
+            return [fmt(row[f"{stem}_{w}"]) if f"{stem}_{w}" in row else "-"
+                    for w in ("fl", "fr", "rl", "rr")]
+        if "est_vx" in row:
+            t.add_row("speed [km/h]", f"{3.6 * row['est_vx']:.1f}", "", "", "")
+            t.add_row("slip kappa [%]", *wheels("est_kappa", lambda v: f"{100 * v:.1f}"))
+        if "est_fx_fl" in row:
+            t.add_row("Fx [kN]", *wheels("est_fx", lambda v: f"{v / 1000:.2f}"))
+            t.add_row("Fy [kN]", *wheels("est_fy", lambda v: f"{v / 1000:.2f}"))
+            t.add_row("Fz [kN]", *wheels("est_fz", lambda v: f"{v / 1000:.2f}"))
+        if "est_mu_peak_fl" in row:
+            names = {0: "none", 1: "init", 2: "valid", 3: "held", 4: "no peak", 5: "implaus."}
+            t.add_row("friction status", *wheels("est_friction_valid",
+                                                 lambda v: names.get(int(v), str(v))))
+            mu = [f"{row[f'est_mu_peak_{w}']:.2f}+-{2 * row[f'est_mu_peak_{w}_sd']:.2f}"
+                  for w in ("fl", "fr", "rl", "rr")]
+            t.add_row("mu* (2 sd)", *mu)
+        if e is not None:
+            dur = max(e.steps * e.dt, 1e-9)
+            for name, n in zip(e.messages, e.frames, strict=True):
+                age = row.get(f"age_{name}", 0.0)
+                tmo = e._tmo[e.messages.index(name)] if e._tmo is not None else float("nan")
+                flag = "  LATE" if age > tmo else ""
+                t.add_row(f"{name}", f"{n / dur:.0f} Hz", f"age {1000 * age:.0f} ms{flag}",
+                          "", "")
+            for f in e.what:
+                reason = row.get(f"live_reason_{f}", "")
+                if reason:
+                    t.add_row(f"{f} not valid", reason[:60], "", "", "")
+            t.add_row("overruns", str(e.overruns), "", "", "")
+        return t
+
+    def close(self) -> None:
+        """Stop drawing."""
+        self.stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+        if self._live is not None:
+            self._live.stop()
