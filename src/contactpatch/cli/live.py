@@ -72,6 +72,9 @@ def _live_cmd(
     rate: float = typer.Option(200.0, "--rate", help="Task rate [Hz]."),
     timeout_factor: float = typer.Option(3.0, "--timeout-factor", help="A message is stale "
                                          "after this many cycle times without a frame."),
+    clock: str = typer.Option("wall", "--clock", help="What sets the task instants: wall "
+                              "(the computer's clock) or bus (a --replay's frame timestamps, "
+                              "independent of the machine's load)."),
     production: bool = typer.Option(True, "--production/--no-production", help="The ESC's "
                                     "compensations of a production sensor chain (default on)."),
     view: bool = typer.Option(True, "--view/--no-view", help="Terminal view (only on a "
@@ -105,7 +108,7 @@ def _live_cmd(
         check_writable(out_file, force, inputs=(channel_map, replay), suffixes=(".parquet",))
     decoder = LiveDecoder(dbc or None, channel_map)
     config = LiveConfig(rate_hz=rate, what=families, timeout_factor=timeout_factor,
-                        speed=speed, compensate=production)
+                        speed=speed, compensate=production, clock=clock)
     stop = threading.Event()
     holder: dict = {}
     viewer = None

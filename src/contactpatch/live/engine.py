@@ -25,6 +25,11 @@ estimators once on the latest values:
   from ``1/rate_hz`` by less than half a period (the ``t`` column shows it).
 * **overruns.** A step that ends after the next task instant is an overrun; the loop then
   runs the missed steps back to back (the estimators' sample time stays ``1/rate_hz``).
+* **bus clock.** With ``clock="bus"`` (a replay whose frames keep their log timestamps) the
+  task instants follow the frames' timestamps instead of the computer's clock: step ``k``
+  runs when the first frame stamped after ``t_k`` arrives. The steps then see exactly the
+  frames up to their instant, independently of the machine's load and of the replay speed;
+  the latency still counts from the wall-clock arrival.
 * **no matching traffic.** No mapped frame within ``no_match_s`` of the start is an error
   (:class:`LiveError`, exit 2 at the command line) naming the identifiers seen.
 
@@ -96,6 +101,9 @@ class LiveConfig:
         Move the task instants to just after the lead message's arrivals (module docstring).
     phase_margin_s : float [s of wall time]
         How long after the lead message's usual arrival a task step starts.
+    clock : {"wall", "bus"}
+        What sets the task instants: the computer's clock (a live bus), or the frames' own
+        timestamps (a replay whose frames carry their log times: module docstring).
     """
 
     rate_hz: float = 200.0
@@ -106,6 +114,7 @@ class LiveConfig:
     compensate: bool = False
     phase_lock: bool = True
     phase_margin_s: float = 3e-4
+    clock: str = "wall"
 
 
 class LiveEngine:
@@ -132,6 +141,8 @@ class LiveEngine:
     def __init__(self, decoder: LiveDecoder, vehicle: VehicleParams | None = None,
                  config: LiveConfig | None = None, sink=None):
         self.config = c = config or LiveConfig()
+        if c.clock not in ("wall", "bus"):
+            raise InputError(f"--clock: wall or bus, got {c.clock!r}", channel="clock")
         if not (c.rate_hz > 0 and math.isfinite(c.rate_hz)):
             raise InputError(f"--rate must be a positive number of Hz, got {c.rate_hz}",
                              channel="rate")
@@ -473,6 +484,8 @@ class LiveEngine:
         import can
 
         c = self.config
+        if c.clock == "bus":
+            return self._run_bus_clock(bus, duration, stop)
         t0 = time.perf_counter() if t0 is None else t0
         wall0 = time.time() - (time.perf_counter() - t0)
         self.t_start_wall = wall0
@@ -510,6 +523,49 @@ class LiveEngine:
                 self.on_frame(msg, (arrival - t0) * c.speed, arrival)
         except KeyboardInterrupt:
             self.interrupted = True     # Ctrl-C: a normal end, the summary follows
+        finally:
+            self.flush()
+        return self.summary()
+
+    def _run_bus_clock(self, bus, duration: float | None, stop) -> dict:
+        """The loop of ``clock="bus"``: step ``k`` runs as soon as a frame stamped after
+        ``t_k`` arrives (every frame up to ``t_k`` is in), so the steps see exactly the frames
+        of their instant whatever the load of the machine."""
+        import can
+
+        c = self.config
+        k = 0
+        ts0 = None
+        n_steps = None if duration is None else int(math.floor(duration * c.rate_hz + 1e-9)) + 1
+        started = time.perf_counter()
+        try:
+            while n_steps is None or k < n_steps:
+                try:
+                    msg = bus.recv(timeout=0.05)
+                except can.CanError as exc:
+                    raise LiveError(f"bus error: {exc}", channel="interface") from None
+                now = time.perf_counter()
+                if msg is None:
+                    if stop is not None and stop.is_set():
+                        break
+                    if ts0 is None and now - started > c.no_match_s / c.speed:
+                        raise LiveError(self._no_match_text())
+                    continue
+                if ts0 is None:
+                    ts0 = msg.timestamp
+                t_bus = msg.timestamp - ts0
+                while k * self.dt < t_bus - 1e-9 and (n_steps is None or k < n_steps):
+                    self.step(k, time.perf_counter())
+                    k += 1
+                    if k * self.dt > c.no_match_s and not self.frames.any():
+                        raise LiveError(self._no_match_text())
+                if n_steps is not None and k >= n_steps:
+                    break               # a frame after the last instant
+                self.on_frame(msg, t_bus, now)
+            if n_steps is None:   # the frames after the last instant
+                self.step(k, time.perf_counter())
+        except KeyboardInterrupt:
+            self.interrupted = True
         finally:
             self.flush()
         return self.summary()

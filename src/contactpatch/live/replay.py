@@ -61,6 +61,15 @@ def read_frames(path: Path) -> list:
     return frames
 
 
+def _stamped(msg, timestamp: float):
+    import can
+
+    return can.Message(timestamp=float(timestamp), arbitration_id=msg.arbitration_id,
+                       is_extended_id=msg.is_extended_id, is_remote_frame=msg.is_remote_frame,
+                       is_error_frame=msg.is_error_frame, dlc=msg.dlc, data=msg.data,
+                       is_fd=msg.is_fd, bitrate_switch=msg.bitrate_switch, channel=msg.channel)
+
+
 class Replayer(threading.Thread):
     """Send a log's frames onto a bus in time (module docstring).
 
@@ -100,8 +109,10 @@ class Replayer(threading.Thread):
         if jitter_s > 0:
             rel = rel + np.random.default_rng(seed).uniform(0.0, jitter_s, rel.size)
         order = np.argsort(rel[keep], kind="stable")
-        self.frames = [frames[i] for i in np.flatnonzero(keep)[order]]
         self.times = rel[keep][order]
+        # each frame stamped with its (delayed) send time in the log's time base
+        self.frames = [_stamped(frames[i], ts[0] + r)
+                       for i, r in zip(np.flatnonzero(keep)[order], self.times, strict=True)]
         self.span = float(ts[-1] - ts[0])
         self.t0 = t0
         self.sent = 0
@@ -131,6 +142,8 @@ class Replayer(threading.Thread):
                     if wait > 0:
                         if self._stop_req.wait(wait):
                             return
+                    if lap:
+                        m = _stamped(m, m.timestamp + lap * period)
                     self.bus.send(m)
                     self.sent += 1
                 if not self.loop:

@@ -116,7 +116,7 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
                         channel="interface")
     meta = {"sample_rate_hz": config.rate_hz, "live": {
         "interface": interface, "channel": channel, "what": list(config.what),
-        "timeout_factor": config.timeout_factor, "speed": config.speed,
+        "timeout_factor": config.timeout_factor, "speed": config.speed, "clock": config.clock,
         "dbc": [{"file": str(p), "sha256": _sha256(p)} for p in decoder.dbc_paths],
         "channel_map": decoder.cmap.record(), "sources": decoder.source,
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
@@ -129,7 +129,11 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
     engine = LiveEngine(decoder, vehicle, config, sink=writer.put if writer else None)
     if on_engine is not None:
         on_engine(engine)
-    bus = open_bus(interface, channel)
+    keep_stamps = {"preserve_timestamps": True} if config.clock == "bus" else {}
+    if config.clock == "bus" and frames is None:
+        raise LiveError("--clock bus follows a replay's timestamps: give --replay",
+                        channel="clock")
+    bus = open_bus(interface, channel, **keep_stamps)
     player = None
     switch = sys.getswitchinterval()
     # the replay (and view) threads hand the interpreter back to the task loop within 0.5 ms
@@ -137,7 +141,7 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
     try:
         stop = stop or threading.Event()
         if frames is not None:
-            tx = open_bus(interface, channel)
+            tx = open_bus(interface, channel, **keep_stamps)
             opts = dict(replay_options or {})
             t0 = time.perf_counter() + 0.02
             player = Replayer(tx, frames, speed=config.speed, t0=t0, **opts)

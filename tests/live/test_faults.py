@@ -1,0 +1,35 @@
+"""Frame loss and jitter injected in the replay: estimates flagged, with the reason, and
+recovered (docs/live.md, "Timeouts")."""
+
+from __future__ import annotations
+
+import numpy as np
+from _live_helpers import WHEEL_ID, live_run
+
+GAP = (2.0, 2.3)    # [s] of log time: no wheel-speed frame
+
+
+def test_wheel_speed_loss_is_flagged_with_the_reason_and_recovers(tmp_path):
+    live, _, summary = live_run(tmp_path, "loss", drop=[(WHEEL_ID, *GAP)])
+    t = live["t"].to_numpy()
+    bad = live["live_valid_speed"].to_numpy() == 0
+    # the last frame before the gap is at 1.99 s; stale after 3 cycles (30 ms)
+    inside = (t > 1.99 + 0.030 + 0.006) & (t < GAP[1])
+    assert bad[inside].all()
+    assert live["live_reason_speed"][inside].str.contains("stale ESC_WheelSpeeds").all()
+    assert (live["live_valid_forces"].to_numpy()[inside] == 0).all()
+    assert (live["est_speed_valid"].to_numpy()[inside] == 0).all()   # the estimator holds
+    # recovered at the first frame after the gap, and valid from there to the end
+    after = t >= GAP[1] + 0.005
+    assert not bad[after].any()
+    assert not bad[(t > 1.0) & (t < 1.99 + 0.030)].any()
+    assert summary["stale_events"] == {"ESC_WheelSpeeds": 1}
+    assert np.isfinite(live["est_vx"]).all()
+
+
+def test_jitter_within_the_timeout_is_not_flagged(tmp_path):
+    # every frame up to 8 ms late: ages stay below the 30 ms timeout of the 10 ms messages
+    live, _, summary = live_run(tmp_path, "jitter", jitter_s=0.008, seed=3)
+    t = live["t"].to_numpy()
+    assert (live["live_valid_speed"].to_numpy()[t > 0.1] == 1).all()
+    assert not summary["stale_events"]

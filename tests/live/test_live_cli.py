@@ -1,0 +1,83 @@
+"""``contactpatch live`` and ``replay`` at the command line: clear messages and exit 2 for a
+DBC that does not match the traffic and for an interface that does not open; the exit
+summary; the Parquet file readable while written and after ``kill -9``."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pyarrow.parquet as pq
+from _cli import run_cli
+from _live_helpers import LOG, MAP, ROOT
+
+
+def test_unmatched_dbc_stops_with_exit_2_and_names_the_messages(tmp_path):
+    dbc = (ROOT / "examples" / "can" / "contactpatch_esc.dbc").read_text()
+    other = tmp_path / "other.dbc"
+    # every message id moved by 100 (0x1A0 -> 0x204 ...): nothing on the bus matches
+    other.write_text(re.sub(r"BO_ (\d+)", lambda m: f"BO_ {int(m.group(1)) + 100}", dbc))
+    code, out, err = run_cli(["live", "--dbc", other, "--channel-map", MAP, "--replay", LOG,
+                              "--interface", "virtual", "--channel", "unmatched",
+                              "--speed", "4", "--no-view"])
+    assert code == 2, (out, err)
+    assert "no frame of the mapped messages" in err and "ESC_WheelSpeeds (0x204)" in err
+    assert "frames seen: 0x1A0" in err and "does the DBC match the bus" in err
+    assert "Traceback" not in out + err
+
+
+def test_interface_that_does_not_open_is_exit_2_without_traceback(tmp_path):
+    code, out, err = run_cli(["live", "--channel-map", MAP, "--interface", "no_such_iface",
+                              "--channel", "can0", "--duration", "1", "--no-view"])
+    assert code == 2 and "cannot open CAN interface 'no_such_iface'" in err, (out, err)
+    assert "Traceback" not in out + err
+
+
+def test_live_replay_prints_the_exit_summary(tmp_path):
+    out_file = tmp_path / "live.parquet"
+    code, out, err = run_cli(["live", "--channel-map", MAP, "--replay", LOG, "--interface",
+                              "virtual", "--channel", "summary", "--speed", "10", "--clock",
+                              "bus", "--duration", "2", "--out", out_file, "--no-view"])
+    assert code == 0, (out, err)
+    assert "401 task steps at 200 Hz" in out and "latency frame arrival -> estimate" in out
+    assert "ESC_WheelSpeeds: 201 frames" in out      # 0.00 s to 2.00 s
+    assert pq.ParquetFile(out_file).metadata.num_row_groups == 3      # 200 + 200 + 1 rows
+
+
+def test_parquet_readable_while_written_and_after_kill_9(tmp_path):
+    out_file = tmp_path / "killed.parquet"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "from contactpatch.cli import main; main()", "live",
+         "--channel-map", str(MAP), "--replay", str(LOG), "--interface", "virtual",
+         "--channel", "kill", "--out", str(out_file), "--no-view"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    reads = 0
+    try:
+        deadline = time.monotonic() + 90
+        groups = 0
+        while groups < 3 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+            if out_file.exists() and out_file.stat().st_size > 8:
+                groups = pq.ParquetFile(out_file).metadata.num_row_groups   # never fails
+                reads += 1
+        assert groups >= 3, proc.stderr.read() if proc.poll() is not None else "too slow"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    assert proc.returncode == -signal.SIGKILL
+    table = pq.read_table(out_file).to_pandas()
+    n = pq.ParquetFile(out_file).metadata.num_row_groups
+    assert n >= 3 and len(table) == 200 * n and reads > 0
+    assert (table["t"].diff().dropna() > 0).all() and "est_vx" in table
+
+
+def test_replay_command_plays_a_log_onto_a_virtual_bus():
+    code, out, err = run_cli(["replay", LOG, "--interface", "virtual", "--channel", "rp",
+                              "--speed", "20"])
+    assert code == 0, (out, err)
+    assert "replayed 2005 frames" in out
