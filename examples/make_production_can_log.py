@@ -22,10 +22,9 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import make_sample_logs as sample
 import numpy as np
 import pandas as pd
-
-import make_sample_logs as sample
 
 STEM = "esc_brake_lane_change_production"
 

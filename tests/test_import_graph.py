@@ -23,7 +23,7 @@ import pytest
 
 PACKAGE = "contactpatch"
 
-_ABOVE_ESTIMATORS = ("evaluate", "studies", "runner", "campaign", "cli")
+_ABOVE_ESTIMATORS = ("evaluate", "studies", "runner", "live", "campaign", "cli")
 _ALL_LAYERS = ("io", "tyre", "vehicle", "bench", "estimators", *_ABOVE_ESTIMATORS)
 LAYERS_FORBIDDEN = {
     "conventions": _ALL_LAYERS,
@@ -36,14 +36,17 @@ LAYERS_FORBIDDEN = {
     "vehicle": ("bench", "estimators", *_ABOVE_ESTIMATORS),
     "bench": ("estimators", *_ABOVE_ESTIMATORS),
     "estimators": ("bench", *_ABOVE_ESTIMATORS),
-    "evaluate": ("estimators", "bench", "studies", "runner", "campaign", "cli"),
-    "runner": ("bench", "evaluate", "studies", "campaign", "cli"),
-    "studies": ("campaign", "cli"),
-    "campaign": ("cli",),
+    "evaluate": ("estimators", "bench", "studies", "runner", "live", "campaign", "cli"),
+    "runner": ("bench", "evaluate", "studies", "live", "campaign", "cli"),
+    "studies": ("live", "campaign", "cli"),
+    "live": ("bench", "evaluate", "studies", "runner", "campaign", "cli"),
+    "campaign": ("live", "cli"),
 }
 """Sub-packages a layer must not import (not even inside a function): the bench makes truth
 and never sees an estimator; the estimators never see the bench (truth) or what scores them;
-evaluate scores tables and runs nothing; the campaign engine runs studies and the runner, and
+evaluate scores tables and runs nothing; the online loop (live) runs the estimators' streaming
+faces on a bus and sees neither the bench, the runner's batch plumbing nor what scores; the
+campaign engine runs studies and the runner, and
 only the command line sits above it; the foundation modules (conventions, errors, the numba
 flags and cache folder, the lazy exports) import no layer."""
 

@@ -12,8 +12,9 @@ import sys
 import time
 
 import pyarrow.parquet as pq
-from _cli import run_cli
 from _live_helpers import LOG, MAP, ROOT
+
+from _cli import run_cli
 
 
 def test_unmatched_dbc_stops_with_exit_2_and_names_the_messages(tmp_path):

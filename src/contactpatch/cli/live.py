@@ -79,7 +79,8 @@ def _live_cmd(
                                     "compensations of a production sensor chain (default on)."),
     view: bool = typer.Option(True, "--view/--no-view", help="Terminal view (only on a "
                               "terminal, <= 10 Hz)."),
-    force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
+    force: bool = typer.Option(False, "--force/--no-force",
+                               help="Overwrite an existing output."),
 ) -> None:
     """Estimate speed, slip, forces and the friction peak live from a CAN bus."""
     from contactpatch.io.atomic import check_writable

@@ -1,0 +1,112 @@
+"""The live frame decoder against the offline vectorised decoder, and the kill-safe Parquet
+writer's footer codec."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+from _live_helpers import LOG, MAP, decoder
+
+
+def test_live_decoder_equals_the_offline_decoder_on_every_frame():
+    """Every frame of the sample log decoded one by one equals the offline path (vectorised
+    bit cutting of contactpatch.io.can_reader, then the loader's scale/offset/unit factor)."""
+    import can
+
+    from contactpatch.io import can_frames, can_reader
+    from contactpatch.io.channel_map import conversion, load_channel_map
+
+    cmap = load_channel_map(MAP)
+    db, _ = can_reader.load_dbc(cmap.dbc_paths(LOG))
+    frames = can_frames.read_log_frames(LOG)
+    requests = [(c, s.source, s.message) for c, s in cmap.channels.items()]
+    offline = can_reader.decode_channels(db, frames, requests, cmap.can, LOG)
+    dec = decoder()
+    got: dict[str, list] = {c: [] for c in dec.columns}
+    for m in can.LogReader(str(LOG)):
+        for col, v in dec.decode(m.arbitration_id, m.is_extended_id, m.data)[1]:
+            got[col].append(v)
+    for col, ch in offline.items():
+        spec = cmap.channels[col]
+        factor, _ = conversion(col, spec.unit or ch.unit, cmap)
+        want = (ch.values * spec.scale + spec.offset) * factor
+        np.testing.assert_allclose(got[col], want, rtol=1e-12, atol=1e-12, err_msg=col)
+    ratio = cmap.vehicle.steering_ratio
+    np.testing.assert_allclose(got["steer_angle"], np.asarray(got["steering_wheel_angle"])
+                               / ratio, rtol=1e-12)
+
+
+def test_motorola_signed_and_multiplexed_signals_match_cantools():
+    import cantools
+
+    from contactpatch.io.channel_map import ChannelMap
+    from contactpatch.live.decode import LiveDecoder
+
+    dbc = """VERSION ""
+BS_:
+BU_: A
+BO_ 256 M: 8 A
+ SG_ Mux M : 0|2@1+ (1,0) [0|3] "" A
+ SG_ YawA m0 : 15|16@0- (0.01,0) [-300|300] "deg/s" A
+ SG_ AxB m1 : 15|12@0- (0.01,-1) [-20|20] "m/s^2" A
+ SG_ Fl : 32|32@1- (1,0) [0|1] "" A
+"""
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "m.dbc"
+        p.write_text(dbc)
+        cmap = ChannelMap.model_validate({"can": {"dbc": [str(p)]}, "channels": {
+            "yaw_rate": {"source": "M.YawA", "unit": "deg/s"},
+            "ax": {"source": "M.AxB", "unit": "m/s^2", "scale": 2.0, "offset": 0.5}}})
+        dec = LiveDecoder([p], cmap)
+        db = cantools.database.load_file(str(p))
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        data = bytes(rng.integers(0, 256, 8, dtype=np.uint8))
+        got = dict(dec.decode(256, False, data)[1])
+        if data[0] & 3 > 1:         # a multiplexer value the DBC does not define
+            assert got == {}
+            continue
+        ref = db.decode_message(256, data, decode_choices=False)
+        if ref["Mux"] == 0:
+            assert set(got) == {"yaw_rate"}
+            np.testing.assert_allclose(got["yaw_rate"], np.deg2rad(ref["YawA"]), rtol=1e-12)
+        elif ref["Mux"] == 1:
+            assert set(got) == {"ax"}
+            np.testing.assert_allclose(got["ax"], ref["AxB"] * 2.0 + 0.5, rtol=1e-12)
+
+
+def test_writer_footer_is_valid_after_every_block_and_takes_the_final_metadata(tmp_path):
+    from contactpatch.io.table import read_table
+    from contactpatch.live import writer as w
+
+    path = tmp_path / "blocks.parquet"
+    lw = w.LiveParquetWriter(path, {"first": 1})
+    rng = np.random.default_rng(0)
+    for k in range(20):     # more than 15 row groups: the long form of a Thrift list header
+        lw.write({"t": k + np.arange(200) / 200.0, "x": rng.standard_normal(200),
+                  "flag": (np.arange(200) % 2).astype(np.int8),
+                  "reason": ["" if i % 3 else "stale M (0.031 s > 0.030 s)" for i in range(200)]})
+        f = pq.ParquetFile(path)
+        assert f.metadata.num_row_groups == k + 1 and f.metadata.num_rows == 200 * (k + 1)
+    lw.close({"first": 2, "summary": {"steps": 4000}})
+    df, meta = read_table(path)
+    assert meta["first"] == 2 and meta["summary"] == {"steps": 4000}
+    assert len(df) == 4000 and (np.diff(df["t"]) > 0).all() and df["flag"].dtype == np.int8
+    marked = (np.arange(4000) % 200) % 3 == 0
+    assert (df["reason"][marked] == "stale M (0.031 s > 0.030 s)").all()
+    assert (df["reason"][~marked] == "").all()
+    # the codec round-trips a footer pyarrow wrote, byte for byte
+    buf = io.BytesIO()
+    pq.write_table(pa.table({"a": [1.0, 2.0], "s": ["x", "y"]}), buf)
+    raw = buf.getvalue()
+    n = int.from_bytes(raw[-8:-4], "little")
+    fields, end = w._read_struct(raw, len(raw) - 8 - n)
+    out = bytearray()
+    w._write_struct(out, fields)
+    assert end == len(raw) - 8 and bytes(out) == raw[len(raw) - 8 - n:len(raw) - 8]
