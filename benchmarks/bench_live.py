@@ -1,0 +1,159 @@
+"""``contactpatch live``: latency distribution, CPU per task step and per frame, and the largest
+sustainable frame rate on one core.
+
+Three measurements on the production-profile sample log (examples/logs/
+esc_brake_lane_change_production.asc, 401 frames/s of 5 messages, looped), all families, four
+wheels, 200 Hz task:
+
+1. **CPU cost** (``time.process_time``, independent of the machine's load): the engine driven
+   directly in bus time (no bus, no threads) over ``--cpu-seconds`` of bus time; then the
+   frames alone (decode and store), the steps alone (estimators on held values) and one
+   python-can ``recv`` of the virtual bus. The largest sustainable frame rate on one core is
+   ``(1 - rate_hz * step_cpu) / (frame_cpu + recv_cpu)``.
+2. **Real time** (``--realtime-seconds`` of wall time, speed 1, wall clock, the replay thread
+   on the virtual bus, Parquet output): latency from frame arrival to estimate, p50 / p90 /
+   p99 / max; the step computation; overruns; stale gaps; the process's CPU per bus second
+   (the fraction of one core it needs). The load average is printed: on a shared machine the
+   wall-clock figures include the time the process waits for a core.
+3. **Scaled replay** at ``--speeds``: the same at 2x, 4x ... bus time per wall second, to
+   find where overruns start (the frame rate is 401 x speed).
+
+    python benchmarks/bench_live.py                                  # 20 s CPU run, 30 s real time
+    python benchmarks/bench_live.py --cpu-seconds 600 --realtime-seconds 600   # the 10-min run
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+LOG = ROOT / "examples" / "logs" / "esc_brake_lane_change_production.asc"
+MAP = ROOT / "examples" / "channel_maps" / "contactpatch_esc_production_can.toml"
+
+
+def looped_frames(seconds: float):
+    """(bus time [s], message) of the log repeated to ``seconds``."""
+    import can
+
+    frames = list(can.LogReader(str(LOG)))
+    ts = np.array([m.timestamp for m in frames]) - frames[0].timestamp
+    period = ts[-1] + 0.01
+    out = []
+    lap = 0
+    while lap * period < seconds:
+        out += [(lap * period + t, m) for t, m in zip(ts, frames, strict=True)
+                if lap * period + t <= seconds]
+        lap += 1
+    return out
+
+
+def cpu_cost(seconds: float) -> dict:
+    from contactpatch.live.decode import LiveDecoder
+    from contactpatch.live.engine import LiveConfig, LiveEngine
+
+    dec = LiveDecoder(None, MAP)
+    frames = looped_frames(seconds)
+    eng = LiveEngine(dec, config=LiveConfig(compensate=True))
+    n_steps = int(seconds * 200)
+    c0 = time.process_time()
+    i = 0
+    for k in range(n_steps):
+        t = k * eng.dt
+        while i < len(frames) and frames[i][0] <= t:
+            eng.on_frame(frames[i][1], frames[i][0], time.perf_counter())
+            i += 1
+        eng.step(k, time.perf_counter())
+    total = time.process_time() - c0
+    eng2 = LiveEngine(dec, config=LiveConfig(compensate=True))
+    c0 = time.process_time()
+    for t, m in frames:
+        eng2.on_frame(m, t, time.perf_counter())
+    frame_cpu = (time.process_time() - c0) / len(frames)
+    c0 = time.process_time()
+    for k in range(n_steps):
+        eng2.step(k, time.perf_counter())
+    step_cpu = (time.process_time() - c0) / n_steps
+    recv_cpu = recv_cost([m for _, m in frames[:20000]])
+    return {"bus_s": seconds, "frames": len(frames), "steps": n_steps, "cpu_s": total,
+            "core_fraction": total / seconds, "frame_cpu_us": 1e6 * frame_cpu,
+            "step_cpu_us": 1e6 * step_cpu, "recv_cpu_us": 1e6 * recv_cpu,
+            "max_frames_per_s": (1.0 - 200.0 * step_cpu) / (frame_cpu + recv_cpu)}
+
+
+def recv_cost(frames) -> float:
+    """CPU [s] of one python-can ``recv`` on the virtual bus (frames queued beforehand)."""
+    import can
+
+    rx = can.Bus(interface="virtual", channel="bench-recv", preserve_timestamps=False)
+    tx = can.Bus(interface="virtual", channel="bench-recv", preserve_timestamps=False)
+    for m in frames:
+        tx.send(m)
+    c0 = time.process_time()
+    n = 0
+    while rx.recv(timeout=0.0) is not None:
+        n += 1
+    cpu = time.process_time() - c0
+    rx.shutdown()
+    tx.shutdown()
+    return cpu / max(n, 1)
+
+
+def realtime(seconds: float, speed: float, out_dir: Path) -> dict:
+    from contactpatch.live.decode import LiveDecoder
+    from contactpatch.live.engine import LiveConfig
+    from contactpatch.live.session import run_live
+
+    dec = LiveDecoder(None, MAP)
+    eng = {}
+    c0 = time.process_time()
+    s = run_live(dec, "virtual", f"bench-{speed:g}", LiveConfig(compensate=True, speed=speed),
+                 out=out_dir / f"rt-{speed:g}.parquet", duration=seconds * speed, replay=LOG,
+                 replay_options={"loop": True}, on_engine=lambda e: eng.setdefault("e", e))
+    cpu = time.process_time() - c0
+    lat = np.concatenate(eng["e"].latencies) * 1e3
+    comp = np.asarray(eng["e"].compute) * 1e3
+    return {"speed": speed, "bus_s": s["duration_s"], "frames_per_s": 401.0 * speed,
+            "lat_ms": np.percentile(lat, [50, 90, 99]).round(3).tolist() + [round(lat.max(), 2)],
+            "compute_ms": np.percentile(comp, [50, 99]).round(3).tolist(),
+            "overruns": s["overruns"], "steps": s["steps"],
+            "stale_events": sum(s["stale_events"].values()),
+            "cpu_per_bus_s": cpu / max(s["duration_s"], 1e-9), "phase_offset_ms":
+            1e3 * s["phase_offset_s"]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cpu-seconds", type=float, default=20.0)
+    ap.add_argument("--realtime-seconds", type=float, default=30.0)
+    ap.add_argument("--speeds", default="2,4,8", help="scaled replays (each 5 s of wall time)")
+    args = ap.parse_args()
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    c = cpu_cost(args.cpu_seconds)
+    print(f"CPU, engine driven in bus time over {c['bus_s']:g} s ({c['frames']} frames, "
+          f"{c['steps']} steps): {c['cpu_s']:.2f} s = {100 * c['core_fraction']:.1f} % of one "
+          f"core; per frame {c['frame_cpu_us']:.1f} us, per step {c['step_cpu_us']:.0f} us; "
+          f"largest sustainable frame rate on one core at 200 Hz: "
+          f"{c['max_frames_per_s']:.0f} frames/s")
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = [realtime(args.realtime_seconds, 1.0, Path(tmp))]
+        for sp in [float(x) for x in args.speeds.split(",") if x]:
+            runs.append(realtime(5.0, sp, Path(tmp)))
+    print(f"load average {os.getloadavg()[0]:.2f}")
+    print("speed  bus s  frames/s  latency p50/p90/p99/max [ms]   compute p50/p99 [ms]  "
+          "overruns/steps  gaps  CPU/bus s  phase [ms]")
+    for r in runs:
+        print(f"{r['speed']:5g}  {r['bus_s']:5.0f}  {r['frames_per_s']:8.0f}  "
+              f"{'/'.join(f'{x:.2f}' for x in r['lat_ms']):28s}  "
+              f"{'/'.join(f'{x:.2f}' for x in r['compute_ms']):20s}  "
+              f"{r['overruns']:5d}/{r['steps']:<6d}  {r['stale_events']:4d}  "
+              f"{r['cpu_per_bus_s']:9.3f}  {r['phase_offset_ms']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
