@@ -137,7 +137,8 @@ def main() -> None:
     c = cpu_cost(args.cpu_seconds)
     print(f"CPU, engine driven in bus time over {c['bus_s']:g} s ({c['frames']} frames, "
           f"{c['steps']} steps): {c['cpu_s']:.2f} s = {100 * c['core_fraction']:.1f} % of one "
-          f"core; per frame {c['frame_cpu_us']:.1f} us, per step {c['step_cpu_us']:.0f} us; "
+          f"core; per frame {c['frame_cpu_us']:.1f} us, per step {c['step_cpu_us']:.0f} us, "
+          f"python-can recv (virtual) {c['recv_cpu_us']:.1f} us; "
           f"largest sustainable frame rate on one core at 200 Hz: "
           f"{c['max_frames_per_s']:.0f} frames/s")
     with tempfile.TemporaryDirectory() as tmp:

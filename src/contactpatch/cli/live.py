@@ -55,8 +55,9 @@ def _live_cmd(
                                    "map's [can] dbc)."),
     channel_map: Path = typer.Option(..., "--channel-map", help="Channel-map TOML (the one "
                                      "`estimate` reads the bus's logs with)."),
-    interface: str = typer.Option("socketcan", "--interface", help="python-can interface: "
-                                  "socketcan, virtual, pcan, vector, kvaser, ..."),
+    interface: str = typer.Option(None, "--interface", help="python-can interface: "
+                                  "socketcan, virtual, pcan, vector, kvaser, ... (default "
+                                  "socketcan; virtual with --replay)."),
     channel: str = typer.Option(..., "--channel", help="Interface channel (can0, vcan0, "
                                 "PCAN_USBBUS1; any name for virtual)."),
     vehicle: str = typer.Option(None, "--vehicle", help="Vehicle TOML or built-in name."),
@@ -103,8 +104,8 @@ def _live_cmd(
     if speed != 1.0 and replay is None:
         raise InputError("--speed scales a --replay; a live bus runs in real time",
                          channel="speed")
-    if replay is not None and interface == "socketcan" and "--interface" not in sys.argv:
-        interface = "virtual"
+    if interface is None:
+        interface = "virtual" if replay is not None else "socketcan"
     if out_file is not None:
         check_writable(out_file, force, inputs=(channel_map, replay), suffixes=(".parquet",))
     decoder = LiveDecoder(dbc or None, channel_map)
@@ -121,6 +122,9 @@ def _live_cmd(
     try:
         summary = run_live(decoder, interface, channel, config, load_vehicle(vehicle),
                            out_file, duration, replay, stop=stop, **holder)
+    except KeyboardInterrupt:       # outside the task loop (which ends cleanly on Ctrl-C)
+        err.print("interrupted", markup=False)
+        raise typer.Exit(130) from None
     finally:
         if viewer is not None:
             viewer.close()
