@@ -20,6 +20,7 @@ wheels, 200 Hz task:
 
     python benchmarks/bench_live.py                                  # 20 s CPU run, 30 s real time
     python benchmarks/bench_live.py --cpu-seconds 600 --realtime-seconds 600   # the 10-min run
+    python benchmarks/bench_live.py --rt-priority 10     # also under SCHED_FIFO (as root)
 """
 
 from __future__ import annotations
@@ -104,7 +105,7 @@ def recv_cost(frames) -> float:
     return cpu / max(n, 1)
 
 
-def realtime(seconds: float, speed: float, out_dir: Path) -> dict:
+def realtime(seconds: float, speed: float, out_dir: Path, rt: int = 0) -> dict:
     from contactpatch.live.decode import LiveDecoder
     from contactpatch.live.engine import LiveConfig
     from contactpatch.live.session import run_live
@@ -114,11 +115,12 @@ def realtime(seconds: float, speed: float, out_dir: Path) -> dict:
     c0 = time.process_time()
     s = run_live(dec, "virtual", f"bench-{speed:g}", LiveConfig(compensate=True, speed=speed),
                  out=out_dir / f"rt-{speed:g}.parquet", duration=seconds * speed, replay=LOG,
-                 replay_options={"loop": True}, on_engine=lambda e: eng.setdefault("e", e))
+                 replay_options={"loop": True}, on_engine=lambda e: eng.setdefault("e", e),
+                 rt_priority=rt)
     cpu = time.process_time() - c0
     lat = np.concatenate(eng["e"].latencies) * 1e3
     comp = np.asarray(eng["e"].compute) * 1e3
-    return {"speed": speed, "bus_s": s["duration_s"], "frames_per_s": 401.0 * speed,
+    return {"speed": speed, "rt": rt, "bus_s": s["duration_s"], "frames_per_s": 401.0 * speed,
             "lat_ms": np.percentile(lat, [50, 90, 99]).round(3).tolist() + [round(lat.max(), 2)],
             "compute_ms": np.percentile(comp, [50, 99]).round(3).tolist(),
             "overruns": s["overruns"], "steps": s["steps"],
@@ -132,6 +134,8 @@ def main() -> None:
     ap.add_argument("--cpu-seconds", type=float, default=20.0)
     ap.add_argument("--realtime-seconds", type=float, default=30.0)
     ap.add_argument("--speeds", default="2,4,8", help="scaled replays (each 5 s of wall time)")
+    ap.add_argument("--rt-priority", type=int, default=0, help="also run each real-time "
+                    "measurement under SCHED_FIFO at this priority (root)")
     args = ap.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     c = cpu_cost(args.cpu_seconds)
@@ -142,14 +146,15 @@ def main() -> None:
           f"largest sustainable frame rate on one core at 200 Hz: "
           f"{c['max_frames_per_s']:.0f} frames/s")
     with tempfile.TemporaryDirectory() as tmp:
-        runs = [realtime(args.realtime_seconds, 1.0, Path(tmp))]
+        prios = [0] + ([args.rt_priority] if args.rt_priority else [])
+        runs = [realtime(args.realtime_seconds, 1.0, Path(tmp), rt) for rt in prios]
         for sp in [float(x) for x in args.speeds.split(",") if x]:
-            runs.append(realtime(5.0, sp, Path(tmp)))
+            runs += [realtime(5.0, sp, Path(tmp), rt) for rt in prios]
     print(f"load average {os.getloadavg()[0]:.2f}")
-    print("speed  bus s  frames/s  latency p50/p90/p99/max [ms]   compute p50/p99 [ms]  "
+    print("speed  rt  bus s  frames/s  latency p50/p90/p99/max [ms]   compute p50/p99 [ms]  "
           "overruns/steps  gaps  CPU/bus s  phase [ms]")
     for r in runs:
-        print(f"{r['speed']:5g}  {r['bus_s']:5.0f}  {r['frames_per_s']:8.0f}  "
+        print(f"{r['speed']:5g}  {r['rt']:2d}  {r['bus_s']:5.0f}  {r['frames_per_s']:8.0f}  "
               f"{'/'.join(f'{x:.2f}' for x in r['lat_ms']):28s}  "
               f"{'/'.join(f'{x:.2f}' for x in r['compute_ms']):20s}  "
               f"{r['overruns']:5d}/{r['steps']:<6d}  {r['stale_events']:4d}  "

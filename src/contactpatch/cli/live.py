@@ -78,6 +78,9 @@ def _live_cmd(
                               "independent of the machine's load)."),
     production: bool = typer.Option(True, "--production/--no-production", help="The ESC's "
                                     "compensations of a production sensor chain (default on)."),
+    rt_priority: int = typer.Option(0, "--rt-priority", help="1-99: real-time scheduling "
+                                    "(SCHED_FIFO) of the task loop, so that other processes "
+                                    "do not delay it (Linux, root or CAP_SYS_NICE); 0 off."),
     view: bool = typer.Option(True, "--view/--no-view", help="Terminal view (only on a "
                               "terminal, <= 10 Hz)."),
     force: bool = typer.Option(False, "--force/--no-force",
@@ -121,7 +124,8 @@ def _live_cmd(
         holder["on_engine"] = viewer.attach
     try:
         summary = run_live(decoder, interface, channel, config, load_vehicle(vehicle),
-                           out_file, duration, replay, stop=stop, **holder)
+                           out_file, duration, replay, stop=stop, rt_priority=rt_priority,
+                           **holder)
     except KeyboardInterrupt:       # outside the task loop (which ends cleanly on Ctrl-C)
         err.print("interrupted", markup=False)
         raise typer.Exit(130) from None

@@ -11,7 +11,9 @@ latency p50/p99) goes into the output's metadata and is returned.
 
 from __future__ import annotations
 
+import gc
 import hashlib
+import os
 import sys
 import threading
 import time
@@ -60,6 +62,24 @@ def open_bus(interface: str, channel: str, **kwargs):
                         f"{type(exc).__name__}: {exc}"[:400], channel="interface") from None
 
 
+def _realtime(priority: int):
+    """Switch this thread to SCHED_FIFO at ``priority``; the previous (policy, param), or None
+    for 0."""
+    if not priority:
+        return None
+    if not 1 <= priority <= 99 or not hasattr(os, "sched_setscheduler"):
+        raise LiveError(f"--rt-priority: 1 to 99 on Linux, got {priority}",
+                        channel="rt-priority")
+    before = (os.sched_getscheduler(0), os.sched_getparam(0))
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except PermissionError:
+        raise LiveError("--rt-priority needs root or the CAP_SYS_NICE capability (e.g. "
+                        "`sudo setcap cap_sys_nice+ep $(readlink -f $(which python))`)",
+                        channel="rt-priority") from None
+    return before
+
+
 def _sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
@@ -67,7 +87,8 @@ def _sha256(path: Path) -> str:
 def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveConfig,
              vehicle=None, out: Path | None = None, duration: float | None = None,
              replay: Path | None = None, replay_options: dict | None = None,
-             stop: threading.Event | None = None, on_engine=None) -> dict:
+             stop: threading.Event | None = None, on_engine=None,
+             rt_priority: int = 0) -> dict:
     """Run the online estimators until the duration, the replay's end or ``stop``.
 
     Parameters
@@ -92,6 +113,11 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
         Set to stop (Ctrl-C).
     on_engine : callable, optional
         ``on_engine(engine)`` once the engine exists (the terminal view).
+    rt_priority : int
+        1-99: run the task loop (and a replay thread) under the real-time ``SCHED_FIFO``
+        policy at this priority (Linux; root or ``CAP_SYS_NICE``), so that other processes
+        do not delay the task instants; the Parquet writer thread stays at normal priority.
+        0 (default): normal scheduling.
 
     Returns
     -------
@@ -135,6 +161,10 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
                         channel="clock")
     bus = open_bus(interface, channel, **keep_stamps)
     player = None
+    # what is loaded by now stays: the collector's full passes skip it (they stalled the loop
+    # by up to 0.37 s, once a few seconds, with numba, pandas and pyarrow loaded)
+    gc.freeze()
+    policy = _realtime(rt_priority)
     switch = sys.getswitchinterval()
     # the replay (and view) threads hand the interpreter back to the task loop within 0.5 ms
     sys.setswitchinterval(SWITCH_INTERVAL_S)
@@ -162,6 +192,8 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
             player.bus.shutdown()
         bus.shutdown()
         sys.setswitchinterval(switch)
+        if policy is not None:
+            os.sched_setscheduler(0, *policy)
         if writer is not None:
             final = dict(meta)
             final["live"] = {**meta["live"], "summary": summary or engine.summary()}

@@ -251,6 +251,11 @@ class LiveParquetWriter:
         self._queue.put(block)
 
     def _drain(self) -> None:
+        if hasattr(os, "sched_setscheduler"):   # never above the task loop (a real-time run)
+            try:
+                os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+            except OSError:
+                pass
         while True:
             block = self._queue.get()
             if block is None:
