@@ -52,11 +52,15 @@ class LiveView:
 
     def _render(self):
         from rich.table import Table
+        from rich.text import Text
 
         e = self.engine
         row = dict(e.last_row) if e is not None else {}
         t = Table(title=f"contactpatch live  t = {row.get('t', 0.0):.2f} s", expand=False)
         t.add_column("")
+
+        def add(*cells):        # plain text: "[km/h]" is a unit, not rich markup
+            t.add_row(*(Text(str(c)) for c in cells))
         for w in ("FL", "FR", "RL", "RR"):
             t.add_column(w, justify="right")
 
@@ -64,32 +68,32 @@ class LiveView:
             return [fmt(row[f"{stem}_{w}"]) if f"{stem}_{w}" in row else "-"
                     for w in ("fl", "fr", "rl", "rr")]
         if "est_vx" in row:
-            t.add_row("speed [km/h]", f"{3.6 * row['est_vx']:.1f}", "", "", "")
-            t.add_row("slip kappa [%]", *wheels("est_kappa", lambda v: f"{100 * v:.1f}"))
+            add("speed [km/h]", f"{3.6 * row['est_vx']:.1f}", "", "", "")
+            add("slip kappa [%]", *wheels("est_kappa", lambda v: f"{100 * v:.1f}"))
         if "est_fx_fl" in row:
-            t.add_row("Fx [kN]", *wheels("est_fx", lambda v: f"{v / 1000:.2f}"))
-            t.add_row("Fy [kN]", *wheels("est_fy", lambda v: f"{v / 1000:.2f}"))
-            t.add_row("Fz [kN]", *wheels("est_fz", lambda v: f"{v / 1000:.2f}"))
+            add("Fx [kN]", *wheels("est_fx", lambda v: f"{v / 1000:.2f}"))
+            add("Fy [kN]", *wheels("est_fy", lambda v: f"{v / 1000:.2f}"))
+            add("Fz [kN]", *wheels("est_fz", lambda v: f"{v / 1000:.2f}"))
         if "est_mu_peak_fl" in row:
             names = {0: "none", 1: "init", 2: "valid", 3: "held", 4: "no peak", 5: "implaus."}
-            t.add_row("friction status", *wheels("est_friction_valid",
+            add("friction status", *wheels("est_friction_valid",
                                                  lambda v: names.get(int(v), str(v))))
             mu = [f"{row[f'est_mu_peak_{w}']:.2f}+-{2 * row[f'est_mu_peak_{w}_sd']:.2f}"
                   for w in ("fl", "fr", "rl", "rr")]
-            t.add_row("mu* (2 sd)", *mu)
+            add("mu* (2 sd)", *mu)
         if e is not None:
             dur = max(e.steps * e.dt, 1e-9)
             for name, n in zip(e.messages, e.frames, strict=True):
                 age = row.get(f"age_{name}", 0.0)
                 tmo = e._tmo[e.messages.index(name)] if e._tmo is not None else float("nan")
                 flag = "  LATE" if age > tmo else ""
-                t.add_row(f"{name}", f"{n / dur:.0f} Hz", f"age {1000 * age:.0f} ms{flag}",
+                add(f"{name}", f"{n / dur:.0f} Hz", f"age {1000 * age:.0f} ms{flag}",
                           "", "")
             for f in e.what:
                 reason = row.get(f"live_reason_{f}", "")
                 if reason:
-                    t.add_row(f"{f} not valid", reason[:60], "", "", "")
-            t.add_row("overruns", str(e.overruns), "", "", "")
+                    add(f"{f} not valid", reason[:60], "", "", "")
+            add("overruns", str(e.overruns), "", "", "")
         return t
 
     def close(self) -> None:

@@ -1,0 +1,46 @@
+"""Error frames are counted and the loop goes on; the terminal view draws an engine's state."""
+
+from __future__ import annotations
+
+import io
+import threading
+
+import can
+from _live_helpers import LOG, WHEEL_ID, decoder
+
+
+def test_error_frames_are_counted_and_estimation_goes_on():
+    from contactpatch.live.engine import LiveConfig, LiveEngine
+
+    eng = LiveEngine(decoder(), config=LiveConfig(compensate=True))
+    frames = list(can.LogReader(str(LOG)))[:60]
+    t0 = frames[0].timestamp
+    for k, m in enumerate(frames):
+        eng.on_frame(m, m.timestamp - t0, 0.0)
+        eng.on_frame(can.Message(is_error_frame=True, timestamp=m.timestamp), 0.0, 0.0)
+        eng.step(k, 0.0)
+    s = eng.summary()
+    wheel = sum(m.arbitration_id == WHEEL_ID for m in frames)
+    assert s["error_frames"] == 60 and s["frames"]["ESC_WheelSpeeds"] == wheel > 0
+    assert eng.last_row["est_vx"] > 20.0        # ~27 m/s at the log's start
+
+
+def test_live_view_renders_the_engine_state():
+    from rich.console import Console
+
+    from contactpatch.cli._live_view import LiveView
+    from contactpatch.live.engine import LiveConfig, LiveEngine
+
+    eng = LiveEngine(decoder(), config=LiveConfig(compensate=True))
+    frames = list(can.LogReader(str(LOG)))[:40]
+    for k, m in enumerate(frames):
+        eng.on_frame(m, m.timestamp - frames[0].timestamp, 0.0)
+        eng.step(k, 0.0)
+    buf = io.StringIO()
+    view = LiveView(Console(file=buf, width=100, force_terminal=False), threading.Event())
+    view.engine = eng
+    Console(file=buf, width=160).print(view._render())
+    text = buf.getvalue()
+    for needle in ("speed [km/h]", "slip kappa [%]", "Fx [kN]", "friction status",
+                   "ESC_WheelSpeeds", "overruns"):
+        assert needle in text, text
