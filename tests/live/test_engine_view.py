@@ -6,6 +6,7 @@ import io
 import threading
 
 import can
+import numpy as np
 from _live_helpers import LOG, WHEEL_ID, decoder
 
 
@@ -44,3 +45,21 @@ def test_live_view_renders_the_engine_state():
     for needle in ("speed [km/h]", "slip kappa [%]", "Fx [kN]", "friction status",
                    "ESC_WheelSpeeds", "overruns"):
         assert needle in text, text
+
+
+def test_phase_lock_moves_the_task_instants_just_after_the_wheel_speed_arrivals():
+    """Wheel-speed frames arriving 2.0 ms (+- 0.2 ms) after the task grid: the instants move
+    to 2.0 ms + the 90th percentile of the lateness + phase_margin_s."""
+    from contactpatch.live.engine import LiveConfig, LiveEngine
+
+    eng = LiveEngine(decoder(), config=LiveConfig(compensate=True, phase_margin_s=3e-4))
+    rng = np.random.default_rng(0)
+    late = rng.uniform(-2e-4, 2e-4, 100)
+    eng._lead_times = list(0.01 * np.arange(100) + 0.002 + late)
+    eng._lock_phase()
+    want = 0.002 + np.quantile(late, 0.9) + 3e-4
+    assert abs(eng.offset - want) < 3e-5 and eng.phase_shifts == 1
+    # arrivals spread over the whole period: no dominant phase, nothing moves
+    eng._lead_times = list(rng.uniform(0, 1, 200))
+    eng._lock_phase()
+    assert eng.phase_shifts == 1
