@@ -14,14 +14,82 @@ from contactpatch.errors import InputError
 from contactpatch.estimators._peak_kernels import Method, Status
 from contactpatch.estimators.friction_samples import FrictionSampleConfig
 
-METHODS = {"rls": Method.BANK_OFFSET, "rls_burckhardt": Method.BANK,
+METHODS = {"oe": -1, "rls": Method.BANK_OFFSET, "rls_burckhardt": Method.BANK,
            "rls_rational": Method.RATIONAL, "rml_ml": Method.RML_ML}
 """Method names of the identification and their kernel codes."""
 _CODES = {name: int(code) for name, code in METHODS.items()}
 
+
+OE_NOISE = {"none": 1.0e-4, "paper": 5.0e-3, "production": 2.0e-3}
+"""Nominal wheel-speed noise per 200 Hz sample, relative to the wheel speed [-], per sensor
+profile: production 0.2 % (the pitch error over the teeth of one 5 ms task at 90 km/h,
+docs/sensors.md), paper 0.5 % (the 5/3 % white noise after the 50 Hz filter and the 25 Hz
+state-variable filter), none 0.01 % (the bench's integration, a floor)."""
+
+
+@dataclass(frozen=True)
+class OEConfig:
+    """Settings of the wheel-dynamics fit.
+
+    Parameters
+    ----------
+    window : int [samples]
+        Samples per residual window (4 = 20 ms at 200 Hz).
+    update_every : int [samples]
+        Samples between refits (20 = 0.1 s, about one ABS cycle).
+    n_min : int [samples]
+        Samples before the first fit.
+    c0, sig_c : float [-]
+        Prior mean and sd of the Magic Formula shape factor C (1.65: Pacejka 2006, Table 4.2,
+        longitudinal).
+    e0, sig_e : float [-]
+        Prior mean and sd of the curvature factor E.
+    sig_gain : float [-]
+        Prior sd of the brake-torque gain g (mean 1).
+    sig_offset : float [-]
+        Prior sd of the slip offset delta (mean 0).
+    omega_noise : float [-]
+        Nominal wheel-speed noise per sample relative to the speed (:data:`OE_NOISE`); with
+        the wheel's static load it sets the floor of the residual sd (:func:`noise_floor`).
+    w_floor : float [-]
+        Least weight of the second family's disagreement in the variance.
+    tol : float [-]
+        Relative half-width of the 95 % interval within which an estimate is valid whether or
+        not the peak was reached (10 %).
+    tol_reached : float [-]
+        The same when the peak was reached.
+    peak_frac : float [-]
+        The peak counts as reached when the largest slip seen is at least this fraction of
+        lambda*.
+    iters : int
+        Levenberg-Marquardt iterations per start.
+    """
+
+    window: int = 4
+    update_every: int = 20
+    n_min: int = 40
+    c0: float = 1.65
+    sig_c: float = 0.25
+    e0: float = 0.0
+    sig_e: float = 0.5
+    sig_gain: float = 0.15
+    sig_offset: float = 0.01
+    omega_noise: float = OE_NOISE["production"]
+    w_floor: float = 0.25
+    tol: float = 0.10
+    tol_reached: float = 0.30
+    peak_frac: float = 0.9
+    iters: int = 30
+
+    def __post_init__(self) -> None:
+        if self.window < 1 or self.update_every < self.window or self.n_min < 3 * self.window:
+            raise InputError("oe: need window >= 1, update_every >= window, "
+                             "n_min >= 3 window", channel="oe")
+
 STATUS = {Status.NONE: "no estimate", Status.INITIALISING: "initialising",
           Status.VALID: "valid", Status.HELD: "held", Status.NO_PEAK: "no peak",
-          Status.IMPLAUSIBLE: "implausible"}
+          Status.IMPLAUSIBLE: "implausible", Status.TOO_SHORT: "too short",
+          Status.INCONSISTENT: "inconsistent wheels", Status.WIDE: "wide interval"}
 """Meaning of the ``est_friction_valid_<w>`` codes (module docstring)."""
 
 
@@ -32,7 +100,8 @@ class FrictionPeakConfig:
     Parameters
     ----------
     method : str
-        "rls" (default), "rls_burckhardt", "rls_rational" or "rml_ml" (module docstring).
+        "oe" (default: the wheel-dynamics fit pooled over ABS cycles, friction_oe.py), or the
+        seed's "rls", "rls_burckhardt", "rls_rational", "rml_ml" (friction_peak docstring).
     grid : tuple of float [-]
         th2 values of the RLS bank and of the ML multi-start.
     n_init : int [samples]
@@ -51,7 +120,9 @@ class FrictionPeakConfig:
     abs_threshold : float [-]
         Constant slip at which ABS would switch on (the %lambda_ACT sample).
     samples : FrictionSampleConfig
-        The friction-sample pipeline.
+        The friction-sample pipeline (method "oe" pools the ABS cycles: ``pool`` is set).
+    oe : OEConfig
+        Settings of the wheel-dynamics fit (method "oe").
 
     Raises
     ------
@@ -59,7 +130,7 @@ class FrictionPeakConfig:
         An unknown method or a forgetting factor outside (0.5, 1].
     """
 
-    method: str = "rls"
+    method: str = "oe"
     grid: tuple[float, ...] = tuple(np.geomspace(3.0, 400.0, 96))
     n_init: int = 20
     min_samples: int = 20
@@ -69,6 +140,7 @@ class FrictionPeakConfig:
     mu_noise: float = 1.0
     abs_threshold: float = 0.08
     samples: FrictionSampleConfig = field(default_factory=FrictionSampleConfig)
+    oe: OEConfig = field(default_factory=OEConfig)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:

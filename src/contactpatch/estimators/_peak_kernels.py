@@ -49,6 +49,9 @@ class Status(IntEnum):
     HELD = 3
     NO_PEAK = 4
     IMPLAUSIBLE = 5
+    TOO_SHORT = 6       # a pooled event that ended before its first fit (method "oe")
+    INCONSISTENT = 7    # reserved: pooled wheels that do not see one curve
+    WIDE = 8            # the peak was passed but the interval is wider than the tolerance
 
 
 Misc = layout("Misc", "COUNT", "LAM_SEEN", "MU_SEEN", "MU_MIN_SEEN")

@@ -35,6 +35,7 @@ Measurements behind these choices: docs/notes/friction_peak.md.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -47,6 +48,8 @@ from contactpatch.estimators import _peak_kernels as _k
 from contactpatch.estimators._friction_config import (
     _CODES,
     METHODS,
+    OE_NOISE,
+    OEConfig,
     STATUS,
     FrictionPeakConfig,
     FrictionPeakSample,
@@ -104,6 +107,10 @@ def identify(lam, mu, config: FrictionPeakConfig | None = None) -> PeakTrack:
         raise InputError(f"lam and mu must be 1-D of one length, got {lam.shape}, {mu.shape}")
     if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(mu))):
         raise InputError("friction samples contain NaN/inf", channel="lam/mu")
+    if config.method == "oe":
+        from contactpatch.estimators.friction_oe import identify_oe
+
+        return identify_oe(lam, mu, None, config.oe, nmax=max(len(lam), 1))
     grid = _grid(config)
     state = _k.new_state(len(grid), config.n_init)
     out = np.zeros((len(lam), _OUT.SIZE))
@@ -409,8 +416,12 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
     if speed.shape != t.shape:
         raise InputError(f"speed must have one value per row ({len(t)}), got {speed.shape}",
                          channel="speed")
+    oe = config.method == "oe"
+    scfg = dataclasses.replace(config.samples, pool=True) if oe else config.samples
     s = compute_samples(t, omega, brake, drive, speed, ax, ay, yaw, vehicle,
-                        radius=radius, config=config.samples)
+                        radius=radius, config=scfg)
+    if oe:
+        return _identify_log_oe(s, vehicle, config, len(df), state)
     results = []
     for ev in s.events:
         lam = s.lam[ev.start:ev.stop, ev.wheel]
@@ -423,6 +434,31 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
         results.append(EventResult(ev.wheel, ev.start, ev.stop, float(s.t[ev.start]),
                                    abs_sample, ev.reason, track))
     return FrictionPeakResult(s, tuple(results), config, len(df), state)
+
+
+def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: FrictionPeakConfig,
+                     n_rows: int, state) -> FrictionPeakResult:
+    """The wheel-dynamics fit on every pooled event of one log (method "oe")."""
+    from contactpatch.estimators.friction_oe import identify_oe, noise_floor
+    from contactpatch.vehicle.loads import wheel_loads
+
+    fz0 = wheel_loads(vehicle, np.zeros(1), np.zeros(1))[0]
+    dt = 1.0 / config.samples.rate_hz
+    results = []
+    for ev in s.events:
+        sl = slice(ev.start, ev.stop)
+        lam, mu = s.lam[sl, ev.wheel], s.mu[sl, ev.wheel]
+        hit = np.nonzero(lam >= config.abs_threshold)[0]
+        abs_sample = int(hit[0]) + 1 if len(hit) else 0
+        floor = noise_floor(config.oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
+        track = identify_oe(lam, mu, s.mu_brake[sl, ev.wheel], config.oe, floor,
+                            nmax=config.samples.pool_samples)
+        if ev.n < config.oe.n_min:
+            st = np.full(ev.n, Status.TOO_SHORT, dtype=np.int8)
+            track = dataclasses.replace(track, status=st)
+        results.append(EventResult(ev.wheel, ev.start, ev.stop, float(s.t[ev.start]),
+                                   abs_sample, ev.reason, track))
+    return FrictionPeakResult(s, tuple(results), config, n_rows, state)
 
 
 def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = None,
@@ -485,6 +521,11 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
     from contactpatch.estimators._conditioning import production_log
 
     prod = production_log(meta)
+    profile = "production" if prod else str((meta or {}).get("noise", "none"))
+    # the brake torque of a production log is modelled (pressure x believed gain, +-15 %
+    # pad friction); the bench's none/paper logs carry the plant's torque
+    oe = OEConfig(omega_noise=OE_NOISE.get(profile, OE_NOISE["production"]),
+                  sig_gain=0.15 if prod else 0.02)
     return FrictionPeakConfig(
         samples=FrictionSampleConfig(torque_lowpass_hz=sensor_lowpass_hz(meta),
-                                     compensate_attitude=prod, learn_offsets=prod))
+                                     compensate_attitude=prod, learn_offsets=prod), oe=oe)

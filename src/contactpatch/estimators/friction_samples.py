@@ -39,12 +39,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
-
 import numpy as np
 
 from contactpatch._jit import kernel
 from contactpatch.conventions import V_MIN_SLIP, wheel_channels
+from contactpatch.estimators._friction_filters import (  # noqa: F401  (re-exported)
+    _sensor_lowpass,
+    _sensor_sos,
+    _sosfilt1,
+)
 from contactpatch.estimators._layout import layout, span
 from contactpatch.estimators._plausibility import V_WHEEL_MAX, screen
 from contactpatch.estimators.svf import packed_coefficients, svf_step
@@ -104,6 +107,15 @@ class FrictionSampleConfig:
         Learn the yaw-rate and ay offsets while driving straight and the ax offset against the
         wheel speeds' derivative in free rolling (from zero, causal; the steer angle is not an
         input here: the straight test uses the yaw rates only).
+    pool : bool
+        Pool the ABS cycles of one stop into one event: no end on a release, a brake torque
+        below ``brake_on`` ends it only after ``pool_gap`` samples, ``pool_samples`` the
+        longest event (the wheel-dynamics fit, docs/friction_oe.md).
+    pool_samples : int [samples]
+        Longest pooled event.
+    pool_gap : int [samples]
+        Samples below ``brake_on`` that end a pooled event (an ABS dump on ice may pass
+        below it).
     """
 
     rate_hz: float = 200.0
@@ -118,6 +130,9 @@ class FrictionSampleConfig:
     torque_lowpass_hz: float | None = None
     compensate_attitude: bool = False
     learn_offsets: bool = False
+    pool: bool = False
+    pool_samples: int = 260
+    pool_gap: int = 20
 
 
 @dataclass(frozen=True)
@@ -142,6 +157,9 @@ class FrictionSamples:
         False where the wheel's sample is affected by a missing input value.
     row_valid : numpy.ndarray of bool, shape (N, 4), optional
         On the input rows: False where that wheel's channels or a shared one is missing.
+    mu_brake : numpy.ndarray, shape (n, 4), optional [-]
+        The brake-torque part of ``mu``, T_brake/(R Fz) (the wheel-dynamics fit scales it by
+        the brake gain).
     """
 
     t: np.ndarray
@@ -152,6 +170,7 @@ class FrictionSamples:
     events: tuple
     valid: np.ndarray | None = None
     row_valid: np.ndarray | None = None
+    mu_brake: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -291,6 +310,7 @@ def compute_samples(
     else:
         fz = wheel_loads(vp, axf, ayf)
     mu = (vp.jw * dom + tb - td) / (rad * fz) + vp.f_roll
+    mu_brake = tb / (rad * fz)
     if opt.relaxation:
         # relaxed slip at the full rate, then decimated
         vw_full = xf[:, _U.V, None] - xf[:, _U.R, None] * wheel_lateral_positions(vp)[None, :]
@@ -309,7 +329,7 @@ def compute_samples(
     guard = int(np.ceil(np.sqrt(2.0) / (2 * np.pi * opt.filter_hz) * opt.rate_hz))
     events = find_events(brake_raw[idx], vv, lam, opt, guard, valid=valid)
     return FrictionSamples(t=t[idx], index=idx, lam=lam, mu=mu, fz=fz, events=events,
-                           valid=valid, row_valid=row_valid)
+                           valid=valid, row_valid=row_valid, mu_brake=mu_brake)
 
 
 def _compensate(u: np.ndarray, fin: np.ndarray, dt: float, vp: VehicleParams,
@@ -372,57 +392,6 @@ def sensor_lowpass_hz(meta: dict | None) -> float | None:
         f = sensors["lowpass_hz"]
         return None if f is None else float(f)
     return SENSOR_LOWPASS_HZ if m.get("noise") == "paper" else None
-
-
-@lru_cache(maxsize=16)
-def _sensor_sos(fc: float, fs: float) -> tuple[np.ndarray, np.ndarray]:
-    """(sos, unit-input initial state) of the causal 2nd-order Butterworth low-pass at fc."""
-    from scipy import signal
-
-    sos = signal.butter(2, fc, fs=fs, output="sos")
-    return sos, signal.sosfilt_zi(sos)
-
-
-@kernel
-def _sosfilt1(x, sos, zi):
-    """``scipy.signal.sosfilt(sos, x, axis=0, zi=zi[:, :, None] * x[:1])[0]`` for one section:
-    the same transposed direct form II, the same operations in the same order (equal to the
-    last bit, tested), with the channels interleaved in the inner loop. scipy filters one
-    channel after the other, each a chain of dependent multiply-adds: 8x slower here (0.42 vs
-    0.05 ms on 4200 x 8 samples), 8 % of the friction pipeline on a 1 kHz log."""
-    n, c = x.shape
-    b0, b1, b2, a1, a2 = sos[0, 0], sos[0, 1], sos[0, 2], sos[0, 4], sos[0, 5]
-    out = np.empty((n, c))
-    z0 = np.empty(c)
-    z1 = np.empty(c)
-    for j in range(c):
-        z0[j] = zi[0, 0] * x[0, j]
-        z1[j] = zi[0, 1] * x[0, j]
-    for i in range(n):
-        for j in range(c):
-            u = x[i, j]
-            y = b0 * u + z0[j]
-            z0[j] = b1 * u - a1 * y + z1[j]
-            z1[j] = b2 * u - a2 * y
-            out[i, j] = y
-    return out
-
-
-def _sensor_lowpass(a: np.ndarray, fin: np.ndarray, fs: float, fc: float) -> np.ndarray:
-    """Columns of ``a`` through the sensors' causal 2nd-order Butterworth low-pass at ``fc``
-    (the filter of bench/sensors.py ``lowpass``, scipy's sosfilt started at rest on each
-    column's first value, here as :func:`_sosfilt1`; none at or above fs/2); a missing
-    (non-finite) value is held through the filter and stays missing in the output."""
-    complete = bool(fin.all())
-    held = np.ascontiguousarray(a, dtype=float) if complete else hold_last_valid(a)
-    if fc >= 0.5 * fs:
-        out = held.copy()
-    else:
-        sos, zi = _sensor_sos(float(fc), float(fs))
-        out = _sosfilt1(held, sos, zi)
-    if not complete:
-        out[~fin] = np.nan
-    return out
 
 
 @kernel
@@ -510,7 +479,7 @@ _REASONS = ("release", "abs", "lock", "speed", "window", "end of log", "dropout"
 
 
 @kernel
-def _find_events(tb, v, lam, brake_on, v_min, drop, lam_lock, max_n, ok):
+def _find_events(tb, v, lam, brake_on, v_min, drop, lam_lock, max_n, ok, gap_n):
     n = tb.shape[0]
     out = np.empty((n + 1, 3), dtype=np.int64)
     m = 0
@@ -521,12 +490,15 @@ def _find_events(tb, v, lam, brake_on, v_min, drop, lam_lock, max_n, ok):
             peak = tb[i]
             reason = 5
             j = i
+            low = 0
             while j < n:
                 if not ok[j]:
                     reason = 6
                     break
-                if tb[j] <= brake_on:
+                low = low + 1 if tb[j] <= brake_on else 0
+                if low > gap_n:
                     reason = 0
+                    j -= gap_n
                     break
                 if tb[j] < (1.0 - drop) * peak:
                     reason = 1
@@ -585,11 +557,15 @@ def find_events(tb: np.ndarray, v: np.ndarray, lam: np.ndarray,
     events = []
     ok_all = np.ones(tb.shape, dtype=np.bool_) if valid is None else \
         np.asarray(valid, dtype=np.bool_).reshape(tb.shape[0], -1)
+    # pooled: no release end (a drop beyond the whole torque), the pooled window, a gap
+    drop = 2.0 if config.pool else config.release_drop
+    max_n = config.pool_samples if config.pool else config.max_samples
+    gap = config.pool_gap if config.pool else 0
     for w in range(tb.shape[1]):
         ok = np.ascontiguousarray(ok_all[:, w if ok_all.shape[1] > 1 else 0])
         raw = _find_events(np.ascontiguousarray(tb[:, w]), np.ascontiguousarray(v),
                            np.ascontiguousarray(lam[:, w]), config.brake_on, config.v_min,
-                           config.release_drop, config.lam_lock, config.max_samples, ok)
+                           drop, config.lam_lock, max_n, ok, gap)
         for a, b, r in raw:
             stop = max(int(a) + 1, int(b) - guard) if r == 1 else int(b)
             events.append(BrakingEvent(w, int(a), stop, _REASONS[int(r)]))
