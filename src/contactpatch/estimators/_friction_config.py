@@ -46,6 +46,10 @@ class OEConfig:
         Prior mean and sd of the curvature factor E.
     sig_gain : float [-]
         Prior sd of the brake-torque gain g (mean 1).
+    fit_gain : bool
+        Fit g with that prior (True), or pin it at 1 and add ``sig_gain * mu*`` to the sd of
+        mu* (False, the default: one wheel's dynamics do not separate g from the friction
+        level on the bench's production logs, docs/friction_oe.md).
     sig_offset : float [-]
         Prior sd of the slip offset delta (mean 0).
     omega_noise : float [-]
@@ -73,6 +77,7 @@ class OEConfig:
     e0: float = 0.0
     sig_e: float = 0.5
     sig_gain: float = 0.15
+    fit_gain: bool = False
     sig_offset: float = 0.01
     omega_noise: float = OE_NOISE["production"]
     w_floor: float = 0.25

@@ -32,7 +32,7 @@ from contactpatch._jit import kernel
 from contactpatch.estimators._layout import layout
 
 Cfg = layout("Cfg", "H", "EVERY", "N_MIN", "C0", "SIG_C", "E0", "SIG_E", "SIG_G", "SIG_D",
-             "S_FLOOR", "W_FLOOR", "TOL", "TOL_REACHED", "PEAK_FRAC", "ITERS")
+             "S_FLOOR", "W_FLOOR", "TOL", "TOL_REACHED", "PEAK_FRAC", "ITERS", "FIT_G")
 """Packed settings of the fit (friction_oe.OEConfig fills them)."""
 Misc = layout("Misc", "COUNT", "LAM_SEEN", "MU_SEEN", "UPDATES")
 """Slots of ``misc``: samples so far, largest slip and friction sample seen, fits so far."""
@@ -106,12 +106,21 @@ def _prior(fam, cfg, p0, pinv):
     if fam == 0:
         p0[2], pinv[2] = cfg[Cfg.C0], 1.0 / cfg[Cfg.SIG_C] ** 2
         p0[3], pinv[3] = cfg[Cfg.E0], 1.0 / cfg[Cfg.SIG_E] ** 2
-        p0[4], pinv[4] = 1.0, 1.0 / cfg[Cfg.SIG_G] ** 2
+        p0[4], pinv[4] = 1.0, _gain_pinv(cfg)
         pinv[5] = 1.0 / cfg[Cfg.SIG_D] ** 2
     else:
-        p0[3], pinv[3] = 1.0, 1.0 / cfg[Cfg.SIG_G] ** 2
+        p0[3], pinv[3] = 1.0, _gain_pinv(cfg)
         pinv[4] = 1.0 / cfg[Cfg.SIG_D] ** 2
         pinv[5] = 1.0       # the unused slot, pinned
+
+
+@kernel
+def _gain_pinv(cfg):
+    """Inverse prior variance of the brake gain: its prior, or pinned at 1 (FIT_G = 0: the
+    gain's prior sd then enters the mu* interval directly, :func:`_update`)."""
+    if cfg[Cfg.FIT_G] > 0.0:
+        return 1.0 / cfg[Cfg.SIG_G] ** 2
+    return 1e16
 
 
 @kernel
@@ -357,7 +366,11 @@ def _update(cfg, buf, n, par, misc, last):
     dl = lam2 - lam1 if ok2 else 1.0
     dm = mu2 - mu1 if ok2 else mu1
     sl = math.sqrt(sl1 * sl1 + w2 * dl * dl)
-    sm = math.sqrt(sm1 * sm1 + w2 * dm * dm)
+    sm2 = sm1 * sm1 + w2 * dm * dm
+    if cfg[Cfg.FIT_G] <= 0.0:
+        # the gain pinned: its prior scales mu* (and mu_used) alike
+        sm2 += (cfg[Cfg.SIG_G] * mu1) ** 2
+    sm = math.sqrt(sm2)
     misc[Misc.UPDATES] += 1
     seen = misc[Misc.LAM_SEEN] + par[0, 5]
     _status(cfg, last, lam1, mu1, sl, sm, ok1, seen, misc[Misc.MU_SEEN], used)

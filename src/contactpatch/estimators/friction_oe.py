@@ -26,7 +26,7 @@ from contactpatch.estimators import _peak_oe as _k
 from contactpatch.estimators._friction_config import OE_NOISE, OEConfig, PeakTrack
 
 __all__ = ["OEConfig", "OETrack", "OE_NOISE", "WheelDynamicsPeakEstimator", "identify_oe",
-           "noise_floor"]
+           "noise_floor", "shape_prior"]
 
 def noise_floor(cfg: OEConfig, jw: float, rw: float, fz: float, dt: float,
                 v_ref: float = 25.0) -> float:
@@ -56,6 +56,40 @@ def noise_floor(cfg: OEConfig, jw: float, rw: float, fz: float, dt: float,
     return float(jw * np.sqrt(2.0) * sig_w / (cfg.window * dt * rw * max(fz, 100.0)))
 
 
+_SHAPE: dict = {}
+
+
+def shape_prior(vehicle, fz: float) -> tuple[float, float]:
+    """Prior means of the shape factors C and E from the believed tyre at the load fz.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        The vehicle the estimator believes (its .tir).
+    fz : float [N]
+        Normal load (the event's mean estimated load).
+
+    Returns
+    -------
+    tuple of float [-]
+        (C, E): PCX1 LCX and PEX1 + PEX2 dfz + PEX3 dfz^2 (Pacejka 2006, eq. 4.E13), E capped
+        at 0.9.
+    """
+    key = (str(vehicle.tyre_file), vehicle.tyre_overrides)
+    if key not in _SHAPE:
+        from contactpatch.tyre import _mf_params as P  # noqa: N812
+        from contactpatch.tyre.magic_formula import load_tyre
+
+        t = load_tyre(vehicle.tyre_file, overrides=dict(vehicle.tyre_overrides),
+                      zero_shifts=True)
+        p = t.p
+        _SHAPE[key] = (float(p[P.PCX1] * p[P.LCX]), float(p[P.PEX1]), float(p[P.PEX2]),
+                       float(p[P.PEX3]), float(t.fnomin))
+    c, e1, e2, e3, fn = _SHAPE[key]
+    dfz = (fz - fn) / fn
+    return c, min(e1 + e2 * dfz + e3 * dfz * dfz, 0.9)
+
+
 def _packed(cfg: OEConfig, s_floor: float) -> np.ndarray:
     c = np.zeros(int(_k.Cfg.SIZE))
     c[_k.Cfg.H], c[_k.Cfg.EVERY], c[_k.Cfg.N_MIN] = cfg.window, cfg.update_every, cfg.n_min
@@ -65,6 +99,7 @@ def _packed(cfg: OEConfig, s_floor: float) -> np.ndarray:
     c[_k.Cfg.S_FLOOR], c[_k.Cfg.W_FLOOR] = s_floor, cfg.w_floor
     c[_k.Cfg.TOL], c[_k.Cfg.TOL_REACHED] = cfg.tol, cfg.tol_reached
     c[_k.Cfg.PEAK_FRAC], c[_k.Cfg.ITERS] = cfg.peak_frac, cfg.iters
+    c[_k.Cfg.FIT_G] = 1.0 if cfg.fit_gain else 0.0
     return c
 
 

@@ -417,7 +417,10 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
         raise InputError(f"speed must have one value per row ({len(t)}), got {speed.shape}",
                          channel="speed")
     oe = config.method == "oe"
-    scfg = dataclasses.replace(config.samples, pool=True) if oe else config.samples
+    # kinematic slip: it lines up with the friction samples (the same filter's delay); the
+    # relaxed slip lags them by sigma/v (docs/friction_oe.md, "Alignment")
+    scfg = dataclasses.replace(config.samples, pool=True, relaxation=False) if oe \
+        else config.samples
     s = compute_samples(t, omega, brake, drive, speed, ax, ay, yaw, vehicle,
                         radius=radius, config=scfg)
     if oe:
@@ -439,7 +442,7 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
 def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: FrictionPeakConfig,
                      n_rows: int, state) -> FrictionPeakResult:
     """The wheel-dynamics fit on every pooled event of one log (method "oe")."""
-    from contactpatch.estimators.friction_oe import identify_oe, noise_floor
+    from contactpatch.estimators.friction_oe import identify_oe, noise_floor, shape_prior
     from contactpatch.vehicle.loads import wheel_loads
 
     fz0 = wheel_loads(vehicle, np.zeros(1), np.zeros(1))[0]
@@ -448,10 +451,12 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
     for ev in s.events:
         sl = slice(ev.start, ev.stop)
         lam, mu = s.lam[sl, ev.wheel], s.mu[sl, ev.wheel]
+        c0, e0 = shape_prior(vehicle, float(np.mean(s.fz[sl, ev.wheel])))
+        oe = dataclasses.replace(config.oe, c0=c0, e0=e0)
         hit = np.nonzero(lam >= config.abs_threshold)[0]
         abs_sample = int(hit[0]) + 1 if len(hit) else 0
-        floor = noise_floor(config.oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
-        track = identify_oe(lam, mu, s.mu_brake[sl, ev.wheel], config.oe, floor,
+        floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
+        track = identify_oe(lam, mu, s.mu_brake[sl, ev.wheel], oe, floor,
                             nmax=config.samples.pool_samples)
         if ev.n < config.oe.n_min:
             st = np.full(ev.n, Status.TOO_SHORT, dtype=np.int8)
