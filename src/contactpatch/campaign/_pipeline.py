@@ -107,7 +107,8 @@ def bench_simulate(p: dict) -> tuple[pd.DataFrame, dict]:
                    seed=int(p["seed"]),
                    rate_hz=None if p.get("rate_hz") is None else float(p["rate_hz"]),
                    tyre_model=p["tyre_model"], preamble=p["preamble"],
-                   faults=p.get("fault") or None)
+                   faults=p.get("fault") or None,
+                   **({"abs": p["abs"]} if p.get("abs") else {}))
     return res.table, _roundtrip(res.meta, res.table)
 
 
@@ -214,6 +215,8 @@ def bench_commands(p: dict, what: list[str], names: dict) -> list[str]:
         sim += ["--preamble", p["preamble"]]
     if p.get("fault"):
         sim += ["--fault", str(p["fault"])]
+    if p.get("abs"):
+        sim += ["--abs", str(p["abs"])]
     est = ["contactpatch", "estimate", names["sim"], "--out", names["est"],
            "--what", ",".join(what)]
     if p.get("vehicle") is not None:

@@ -66,7 +66,10 @@ def params_of(pipeline: str) -> dict[str, Param]:
         "seed": Param("int", 0, lo=0, hi=2**63 - 1, help="noise seed"),
         "rate_hz": Param("float", None, lo=pl.RATE_MIN_HZ, hi=pl.RATE_MAX_HZ, unit="Hz",
                          help="log rate (default: 1000 Hz, the ESC task rate for production)"),
-        "tyre_model": Param("choice", "mf", ("mf", "burckhardt"), help="truth tyre model"),
+        "tyre_model": Param("choice", "mf", ("mf", "brush", "burckhardt"),
+                            help="truth tyre model"),
+        "abs": Param("choice", None, ("threshold", "slip-control", "legacy", "off"),
+                     optional=True, help="the bench's ABS (simulate --abs; docs/abs.md)"),
         "preamble": Param("choice", "none", ("none", "identification")),
         "fault": Param("fault", None, optional=True,
                        help="sensor/bus faults, the simulate --fault spec "

@@ -49,7 +49,7 @@ PUBLISHED = (
 )
 """The published figures of [ST] Tables 8.4/8.5, printed in the notes beside ours."""
 
-METHOD_LABEL = {"rls": "RLS", "rls_burckhardt": "RLS (Burckhardt, no offset)", "rml_ml": "RML+ML",
+METHOD_LABEL = {"oe": "OE", "rls": "RLS", "rls_burckhardt": "RLS (Burckhardt, no offset)", "rml_ml": "RML+ML",
                 "rls_rational": "RLS (rational LP)"}
 """Column ``method`` of each identification method."""
 
@@ -161,7 +161,8 @@ def _activation(df: pd.DataFrame, wheel: str, rows: np.ndarray, n: int, abs_samp
 
 def event_row(df: pd.DataFrame, wheel: str, rows: np.ndarray, lam_star: np.ndarray,
               mu_star: np.ndarray, status: np.ndarray, *, abs_sample: int, end: str,
-              ts: float, abs_threshold: float, status_names: Mapping[int, str]) -> dict:
+              ts: float, abs_threshold: float, status_names: Mapping[int, str],
+              lam_sd: np.ndarray | None = None, mu_sd: np.ndarray | None = None) -> dict:
     """The Table 8.4/8.5 cells of one wheel's braking event.
 
     Parameters
@@ -189,13 +190,18 @@ def event_row(df: pd.DataFrame, wheel: str, rows: np.ndarray, lam_star: np.ndarr
         The constant braking-slip threshold of the virtual ABS activation.
     status_names : Mapping of int to str
         Label of each status code.
+    lam_sd, mu_sd : numpy.ndarray, shape (n,), optional [-]
+        The estimator's sd of lambda* and mu*: adds ``lambda sd %``, ``mu sd %`` (100 sd /
+        truth), ``lambda z``, ``mu z`` (error / sd) and ``valid`` (1.0 when the final status is
+        valid) -- the calibration figures.
 
     Returns
     -------
     dict
         Columns ``true lambda*``, ``samples``, ``seconds`` [s], ``lambda*_hat``, ``lambda %``,
         ``ABS sample``, ``ABS seconds`` [s], ``ABS from``, ``%lambda_ACT``, ``ABS status``,
-        ``true mu*``, ``mu*_hat``, ``mu %``, ``end``, ``status`` (module docstring).
+        ``true mu*``, ``mu*_hat``, ``mu %``, ``end``, ``status`` (module docstring), and the
+        calibration columns when the sd are given.
     """
     n = len(rows)
     last = int(rows[-1])
@@ -206,6 +212,14 @@ def event_row(df: pd.DataFrame, wheel: str, rows: np.ndarray, lam_star: np.ndarr
     lam_act = float(lam_star[k_act - 1]) if k_act > 0 else math.nan
     true_act = (float(df[f"true_slip_peak_{wheel}"].iloc[int(rows[k_act - 1])]) if k_act > 0
                 else math.nan)
+    cal = {}
+    if lam_sd is not None and mu_sd is not None:
+        sl, sm = float(lam_sd[-1]), float(mu_sd[-1])
+        cal = {"lambda sd %": percent_error(true_lam + sl, true_lam),
+               "mu sd %": percent_error(true_mu + sm, true_mu),
+               "lambda z": (float(lam_star[-1]) - true_lam) / sl if sl > 0 else math.nan,
+               "mu z": (float(mu_star[-1]) - true_mu) / sm if sm > 0 else math.nan,
+               "valid": float(int(status[-1]) == 2)}
     return {
         "true lambda*": true_lam, "samples": n, "seconds": n * ts,
         "lambda*_hat": float(lam_star[-1]), "lambda %": percent_error(lam_star[-1], true_lam),
@@ -214,7 +228,7 @@ def event_row(df: pd.DataFrame, wheel: str, rows: np.ndarray, lam_star: np.ndarr
         "ABS status": status_names.get(int(status[k_act - 1]), "?") if k_act > 0 else "-",
         "true mu*": true_mu, "mu*_hat": float(mu_star[-1]),
         "mu %": percent_error(mu_star[-1], true_mu), "end": end,
-        "status": status_names.get(int(status[-1]), "?"),
+        "status": status_names.get(int(status[-1]), "?"), **cal,
     }
 
 

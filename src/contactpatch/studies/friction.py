@@ -16,6 +16,7 @@ Springer 2010, §8.3.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -106,7 +107,7 @@ def event_rows(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray, meth
         ``wheel``, ``method`` and the cells of :func:`contactpatch.evaluate.friction.event_row`.
     """
     base = options or FrictionPeakConfig()
-    opt = FrictionPeakConfig(**{**base.__dict__, "method": method})
+    opt = dataclasses.replace(base, method=method)
     res = identify_log(df, vehicle, speed, opt)
     ts = 1.0 / opt.samples.rate_hz
     rows = []
@@ -120,11 +121,13 @@ def event_rows(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray, meth
         rows.append({"wheel": w, "method": METHOD_LABEL.get(method, method),
                      **event_row(df, w, res.samples.index[ev.start:ev.stop], tr.lam_star,
                                  tr.mu_star, tr.status, abs_sample=ev.abs_sample, end=ev.reason,
-                                 ts=ts, abs_threshold=opt.abs_threshold, status_names=STATUS)})
+                                 ts=ts, abs_threshold=opt.abs_threshold, status_names=STATUS,
+                                 lam_sd=tr.lam_star_sd, mu_sd=tr.mu_star_sd)})
     return rows
 
 
-def friction_table(df: pd.DataFrame, meta: dict, methods: Sequence[str] = ("rls", "rml_ml"),
+def friction_table(df: pd.DataFrame, meta: dict,
+                   methods: Sequence[str] = ("oe", "rls", "rml_ml"),
                    wheels: Sequence[str] = WHEELS, label: str | None = None,
                    options: FrictionPeakConfig | None = None) -> pd.DataFrame:
     """Rows of Tables 8.4/8.5 for one log: every speed source x method x wheel.
