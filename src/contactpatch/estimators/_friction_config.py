@@ -61,7 +61,9 @@ class OEConfig:
         Relative half-width of the 95 % interval within which an estimate is valid whether or
         not the peak was reached (10 %).
     tol_reached : float [-]
-        The same when the peak was reached.
+        The same when the peak was reached (not below ``mu_low``).
+    mu_low : float [-]
+        Below this mu*, only an interval within ``tol`` is valid (snow, ice).
     peak_frac : float [-]
         The peak counts as reached when the largest slip seen is at least this fraction of
         lambda*.
@@ -83,6 +85,7 @@ class OEConfig:
     w_floor: float = 0.25
     tol: float = 0.10
     tol_reached: float = 0.30
+    mu_low: float = 0.3
     peak_frac: float = 0.9
     iters: int = 30
 
@@ -105,8 +108,10 @@ class FrictionPeakConfig:
     Parameters
     ----------
     method : str
-        "oe" (default: the wheel-dynamics fit pooled over ABS cycles, friction_oe.py), or the
-        seed's "rls", "rls_burckhardt", "rls_rational", "rml_ml" (friction_peak docstring).
+        "oe" (the wheel-dynamics fit pooled over ABS cycles, friction_oe.py: the default of
+        every log, :func:`~contactpatch.estimators.friction_peak.config_for_log`), or the
+        seed's "rls" (the default of the (lambda, mu)-sample face, which carries no torque
+        split for "oe"), "rls_burckhardt", "rls_rational", "rml_ml".
     grid : tuple of float [-]
         th2 values of the RLS bank and of the ML multi-start.
     n_init : int [samples]
@@ -135,7 +140,7 @@ class FrictionPeakConfig:
         An unknown method or a forgetting factor outside (0.5, 1].
     """
 
-    method: str = "oe"
+    method: str = "rls"
     grid: tuple[float, ...] = tuple(np.geomspace(3.0, 400.0, 96))
     n_init: int = 20
     min_samples: int = 20

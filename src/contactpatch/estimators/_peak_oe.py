@@ -32,7 +32,7 @@ from contactpatch._jit import kernel
 from contactpatch.estimators._layout import layout
 
 Cfg = layout("Cfg", "H", "EVERY", "N_MIN", "C0", "SIG_C", "E0", "SIG_E", "SIG_G", "SIG_D",
-             "S_FLOOR", "W_FLOOR", "TOL", "TOL_REACHED", "PEAK_FRAC", "ITERS", "FIT_G")
+             "S_FLOOR", "W_FLOOR", "TOL", "TOL_REACHED", "PEAK_FRAC", "ITERS", "FIT_G", "MU_LOW")
 """Packed settings of the fit (friction_oe.OEConfig fills them)."""
 Misc = layout("Misc", "COUNT", "LAM_SEEN", "MU_SEEN", "UPDATES")
 """Slots of ``misc``: samples so far, largest slip and friction sample seen, fits so far."""
@@ -124,13 +124,20 @@ def _gain_pinv(cfg):
 
 
 @kernel
-def _residuals(fam, p, wl, wa, wb, r):
-    """Data residuals r_j = A_j + g Bb_j - mu(lam_j + delta); returns their sum of squares."""
+def _residuals(fam, p, sl, wa, wb, r):
+    """Data residuals r_j = A_j + g Bb_j - mean over the window of mu(lam_k + delta) (the
+    curve at every sample: under ABS cycling the slip moves within a window, and the curve at
+    the window's mean slip would be biased by its curvature); returns their sum of squares.
+    sl: (m, H) slips of the m windows."""
     ig, idl = (4, 5) if fam == 0 else (3, 4)
     g, dl = p[ig], p[idl]
+    h = sl.shape[1]
     ss = 0.0
-    for j in range(wl.shape[0]):
-        r[j] = wa[j] + g * wb[j] - _curve(fam, p, wl[j] + dl)
+    for j in range(sl.shape[0]):
+        acc = 0.0
+        for q in range(h):
+            acc += _curve(fam, p, sl[j, q] + dl)
+        r[j] = wa[j] + g * wb[j] - acc / h
         ss += r[j] * r[j]
     return ss
 
@@ -144,15 +151,15 @@ def _prior_cost(p, p0, pinv):
 
 
 @kernel
-def _jacobian(fam, p, wl, wa, wb, r, jac, tmp, work):
+def _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work):
     """Forward-difference Jacobian of the data residuals (m, NPAR)."""
-    m = wl.shape[0]
+    m = sl.shape[0]
     for i in range(NPAR):
         h = 1e-7 * (abs(p[i]) + 1e-2)
         for k in range(NPAR):
             tmp[k] = p[k]
         tmp[i] = p[i] + h
-        _residuals(fam, tmp, wl, wa, wb, work)
+        _residuals(fam, tmp, sl, wa, wb, work)
         for j in range(m):
             jac[j, i] = (work[j] - r[j]) / h
 
@@ -164,9 +171,9 @@ def _clip(fam, p):
 
 
 @kernel
-def _lm(fam, p, cfg, s2, wl, wa, wb, iters):
+def _lm(fam, p, cfg, s2, sl, wa, wb, iters):
     """Levenberg-Marquardt on sum r^2/s2 + prior; p updated in place; returns the cost."""
-    m = wl.shape[0]
+    m = sl.shape[0]
     p0 = np.empty(NPAR)
     pinv = np.empty(NPAR)
     _prior(fam, cfg, p0, pinv)
@@ -176,11 +183,11 @@ def _lm(fam, p, cfg, s2, wl, wa, wb, iters):
     tmp = np.empty(NPAR)
     trial = np.empty(NPAR)
     _clip(fam, p)
-    cost = _residuals(fam, p, wl, wa, wb, r) / s2 + _prior_cost(p, p0, pinv)
+    cost = _residuals(fam, p, sl, wa, wb, r) / s2 + _prior_cost(p, p0, pinv)
     damp = 1e-3
     rel = 1.0
     for _ in range(iters):
-        _jacobian(fam, p, wl, wa, wb, r, jac, tmp, work)
+        _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work)
         hes = jac.T @ jac / s2
         grad = jac.T @ r / s2
         for i in range(NPAR):
@@ -195,7 +202,7 @@ def _lm(fam, p, cfg, s2, wl, wa, wb, iters):
             for i in range(NPAR):
                 trial[i] = p[i] + step[i]
             _clip(fam, trial)
-            c = _residuals(fam, trial, wl, wa, wb, work) / s2 + _prior_cost(trial, p0, pinv)
+            c = _residuals(fam, trial, sl, wa, wb, work) / s2 + _prior_cost(trial, p0, pinv)
             if c < cost:
                 rel = (cost - c) / max(cost, 1e-300)
                 cost = c
@@ -214,20 +221,23 @@ def _lm(fam, p, cfg, s2, wl, wa, wb, iters):
 
 @kernel
 def _windows(buf, n, h):
-    """Window means (lam, A, Bb) of the first n samples, h samples per window."""
+    """Window means (lam, A, Bb) of the first n samples, h samples per window, and the
+    windows' slips (m, h)."""
     m = n // h
     wl = np.zeros(m)
     wa = np.zeros(m)
     wb = np.zeros(m)
+    sl = np.empty((m, h))
     for j in range(m):
         for k in range(j * h, (j + 1) * h):
+            sl[j, k - j * h] = buf[k, 0]
             wl[j] += buf[k, 0]
             wa[j] += buf[k, 1]
             wb[j] += buf[k, 2]
         wl[j] /= h
         wa[j] /= h
         wb[j] /= h
-    return wl, wa, wb
+    return wl, wa, wb, sl
 
 
 @kernel
@@ -268,9 +278,9 @@ def _colour(r):
 
 
 @kernel
-def _peak_cov(fam, p, cfg, s2, tau, wl, wa, wb, cov_out):
+def _peak_cov(fam, p, cfg, s2, tau, sl, wa, wb, cov_out):
     """Covariance (NPAR, NPAR) of the parameters: (J^T J/(tau s2) + prior)^-1."""
-    m = wl.shape[0]
+    m = sl.shape[0]
     p0 = np.empty(NPAR)
     pinv = np.empty(NPAR)
     _prior(fam, cfg, p0, pinv)
@@ -278,8 +288,8 @@ def _peak_cov(fam, p, cfg, s2, tau, wl, wa, wb, cov_out):
     work = np.empty(m)
     jac = np.empty((m, NPAR))
     tmp = np.empty(NPAR)
-    _residuals(fam, p, wl, wa, wb, r)
-    _jacobian(fam, p, wl, wa, wb, r, jac, tmp, work)
+    _residuals(fam, p, sl, wa, wb, r)
+    _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work)
     hes = jac.T @ jac / (tau * s2)
     for i in range(NPAR):
         hes[i, i] += pinv[i] + 1e-12
@@ -320,7 +330,7 @@ def _delta(fam, p, cov, lam_used):
 def _update(cfg, buf, n, par, misc, last):
     """Refit both families on the first n samples; write the outputs into ``last``."""
     h = int(cfg[Cfg.H])
-    wl, wa, wb = _windows(buf, n, h)
+    wl, wa, wb, sw = _windows(buf, n, h)
     m = wl.shape[0]
     iters = int(cfg[Cfg.ITERS])
     first = misc[Misc.UPDATES] == 0
@@ -336,27 +346,27 @@ def _update(cfg, buf, n, par, misc, last):
                 par[fam, i] = fresh[i]
         s2 = sfl2
         for _pass in range(2):
-            c_warm = _lm(fam, par[fam], cfg, s2, wl, wa, wb, iters)
-            c_fresh = _lm(fam, fresh, cfg, s2, wl, wa, wb, iters)
+            c_warm = _lm(fam, par[fam], cfg, s2, sw, wa, wb, iters)
+            c_fresh = _lm(fam, fresh, cfg, s2, sw, wa, wb, iters)
             if c_fresh < c_warm:
                 for i in range(NPAR):
                     par[fam, i] = fresh[i]
-            ss = _residuals(fam, par[fam], wl, wa, wb, r)
+            ss = _residuals(fam, par[fam], sw, wa, wb, r)
             s2 = max(ss / max(m - NPAR, 1), sfl2)
             for i in range(NPAR):
                 fresh[i] = par[fam, i]
-        rss[fam] = _residuals(fam, par[fam], wl, wa, wb, r)
+        rss[fam] = _residuals(fam, par[fam], sw, wa, wb, r)
     # the primary family's interval
     ss = rss[0]
-    _residuals(0, par[0], wl, wa, wb, r)
+    _residuals(0, par[0], sw, wa, wb, r)
     tau = _colour(r)
     s2 = max(ss / max(m - NPAR, 1), sfl2)
     cov = np.empty((NPAR, NPAR))
-    _peak_cov(0, par[0], cfg, s2, tau, wl, wa, wb, cov)
+    _peak_cov(0, par[0], cfg, s2, tau, sw, wa, wb, cov)
     lam_used = wl[m - 1]
     lam1, mu1, sl1, sm1, used, su, ok1 = _delta(0, par[0], cov, lam_used)
     s2b = max(rss[1] / max(m - NPAR + 1, 1), sfl2)
-    _peak_cov(1, par[1], cfg, s2b, tau, wl, wa, wb, cov)
+    _peak_cov(1, par[1], cfg, s2b, tau, sw, wa, wb, cov)
     lam2, mu2, _, _, _, _, ok2 = _delta(1, par[1], cov, lam_used)
     # model-form spread: Bayesian-model-averaging weight of the second family, floored
     bic1 = m * math.log(max(rss[0], 1e-300) / m) + 6.0 * math.log(m)
@@ -403,7 +413,9 @@ def _status(cfg, last, lam, mu, sl, sm, ok, seen, mu_seen, used):
     else:
         within = 2.0 * sl <= tol * lam and 2.0 * sm <= tol * mu
         reached = seen >= cfg[Cfg.PEAK_FRAC] * lam
-        if within or (reached and 2.0 * sl <= cfg[Cfg.TOL_REACHED] * lam
+        # on low friction only an interval within TOL makes an estimate valid
+        if within or (reached and mu >= cfg[Cfg.MU_LOW]
+                      and 2.0 * sl <= cfg[Cfg.TOL_REACHED] * lam
                        and 2.0 * sm <= cfg[Cfg.TOL_REACHED] * mu):
             code = _VALID
         elif reached:

@@ -100,6 +100,7 @@ def _packed(cfg: OEConfig, s_floor: float) -> np.ndarray:
     c[_k.Cfg.TOL], c[_k.Cfg.TOL_REACHED] = cfg.tol, cfg.tol_reached
     c[_k.Cfg.PEAK_FRAC], c[_k.Cfg.ITERS] = cfg.peak_frac, cfg.iters
     c[_k.Cfg.FIT_G] = 1.0 if cfg.fit_gain else 0.0
+    c[_k.Cfg.MU_LOW] = cfg.mu_low
     return c
 
 

@@ -479,8 +479,9 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
     vehicle : VehicleParams, optional
         The vehicle the estimator believes; default sedan.
     config : FrictionPeakConfig, optional
-        Settings; default :class:`FrictionPeakConfig` (:func:`config_for_log` adapts the
-        torque filter to a log's sensor chain).
+        Settings; default ``config_for_log(None)``: the wheel-dynamics fit "oe" (pass
+        :func:`config_for_log` of the log's metadata to adapt the torque filter and the
+        noise floor to its sensor chain).
     state : FrictionPeakState, optional
         Estimates held from a previous log of the same car (``result.state``): shown (flag
         3/4/5) until this log gives new ones. The signal filters start afresh.
@@ -498,6 +499,7 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
         As :func:`identify_log` (and :func:`~contactpatch.estimators.speed.estimate_speed`).
     """
     vehicle = load_vehicle() if vehicle is None else vehicle
+    config = config_for_log(None) if config is None else config
     if state is not None and not isinstance(state, FrictionPeakState):
         raise TypeError(f"state must be a FrictionPeakState, not {type(state).__name__}")
     if speed is None:
@@ -532,5 +534,6 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
     oe = OEConfig(omega_noise=OE_NOISE.get(profile, OE_NOISE["production"]),
                   sig_gain=0.15 if prod else 0.02)
     return FrictionPeakConfig(
+        method="oe",
         samples=FrictionSampleConfig(torque_lowpass_hz=sensor_lowpass_hz(meta),
                                      compensate_attitude=prod, learn_offsets=prod), oe=oe)

@@ -1,0 +1,169 @@
+"""The wheel-dynamics friction-peak fit (method "oe", estimators/friction_oe.py).
+
+Synthetic pooled events: a slip trajectory that ramps past the peak and then cycles as an ABS
+does (0.5 .. 1.3 lambda*, 10 Hz), friction samples on a Magic Formula curve (the estimator's
+family: the accuracy claims on other truths are the campaign's, tests/studies).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+from contactpatch.estimators import _peak_oe as k
+from contactpatch.estimators._friction_config import OEConfig
+from contactpatch.estimators.friction_oe import (
+    WheelDynamicsPeakEstimator,
+    identify_oe,
+    noise_floor,
+)
+from contactpatch.estimators.friction_samples import FrictionSampleConfig, find_events
+
+D, B, C, E = 1.15, 12.0, 1.65, 0.3
+
+
+def mf(lam, d=D, b=B, c=C, e=E):
+    bu = b * np.asarray(lam)
+    return d * np.sin(c * np.arctan(bu - e * (bu - np.arctan(bu))))
+
+
+def true_peak(d=D, b=B, c=C, e=E):
+    r = minimize_scalar(lambda x: -mf(x, d, b, c, e), bounds=(1e-4, 0.9), method="bounded",
+                        options={"xatol": 1e-12})
+    return r.x, -r.fun
+
+
+def abs_slip(lam_star, n=240, ramp=60, top=1.3):
+    """Braking slip of a pooled event: a ramp to top lambda*, then 10 Hz cycles."""
+    t = np.arange(n) / 200.0
+    lam = np.empty(n)
+    lam[:ramp] = np.linspace(0.0, top * lam_star, ramp)
+    ph = 2 * np.pi * 10.0 * (t[ramp:] - t[ramp])
+    lam[ramp:] = lam_star * (0.9 + 0.4 * np.cos(ph))
+    return lam
+
+
+def test_peak_of_the_kernel_matches_a_bounded_minimisation():
+    """lambda* of the MF family in closed form (Newton on C atan(phi) = pi/2) against scipy's
+    bounded search on the curve: to 1e-7 (the search's tolerance, scaled)."""
+    for e in (-1.0, 0.0, 0.3, 0.8):
+        p = np.array([D, B, C, e, 1.0, 0.0])
+        lam, mu, ok = k._peak(0, p)
+        ref_l, ref_m = true_peak(e=e)
+        assert ok
+        assert abs(lam - ref_l) < 1e-7 and abs(mu - ref_m) < 1e-9, (e, lam, ref_l, mu, ref_m)
+    # Burckhardt: the closed form of docs/methods.md section E
+    lam, mu, ok = k._peak(1, np.array([1.2801, 23.99, 0.52, 1.0, 0.0, 0.0]))
+    assert ok and abs(lam - 0.170) < 1e-3 and abs(mu - 1.17) < 5e-3
+
+
+def test_noise_free_pooled_event_recovers_the_peak_and_is_valid():
+    """Noise-free samples on the fitted family, through the peak: lambda* within 0.5 %, mu*
+    within 0.2 % (the prior on C, E pulls slightly), status valid."""
+    lam_star, mu_star = true_peak()
+    lam = abs_slip(lam_star)
+    mu = mf(lam)
+    tr = identify_oe(lam, mu, mu, OEConfig(c0=C, e0=E, sig_gain=0.0), s_floor=1e-3)
+    assert tr.status[-1] == 2, tr.status[-1]
+    assert abs(tr.lam_star[-1] / lam_star - 1) < 5e-3, (tr.lam_star[-1], lam_star)
+    assert abs(tr.mu_star[-1] / mu_star - 1) < 2e-3, (tr.mu_star[-1], mu_star)
+    assert np.all(np.isfinite(tr.lam_star)) and np.all(np.isfinite(tr.lam_star_sd))
+
+
+def test_streaming_equals_batch_to_the_last_bit():
+    rng = np.random.default_rng(3)
+    lam_star, _ = true_peak()
+    lam = abs_slip(lam_star, n=120)
+    mu = mf(lam) + 0.01 * rng.standard_normal(lam.size)
+    mb = 0.9 * mu
+    cfg = OEConfig()
+    batch = identify_oe(lam, mu, mb, cfg, s_floor=0.01, nmax=260)
+    est = WheelDynamicsPeakEstimator(cfg, s_floor=0.01, nmax=260)
+    rows = np.array([est.step(a, b, c) for a, b, c in zip(lam, mu, mb, strict=True)])
+    np.testing.assert_array_equal(rows[:, 0], batch.lam_star)
+    np.testing.assert_array_equal(rows[:, 2], batch.lam_star_sd)
+    np.testing.assert_array_equal(rows[:, 4], batch.status)
+
+
+def test_an_event_short_of_the_peak_is_not_valid_unless_its_interval_is_narrow():
+    """Slip up to 0.5 lambda* with noise: the peak is not reached, so the estimate is valid
+    only if its 95 % interval is within +-10 %; otherwise flagged (no peak / wide), sd > 0."""
+    rng = np.random.default_rng(1)
+    lam_star, _ = true_peak()
+    lam = np.linspace(0.0, 0.5 * lam_star, 200)
+    mu = mf(lam) + 0.01 * rng.standard_normal(lam.size)
+    tr = identify_oe(lam, mu, mu, OEConfig(), s_floor=0.01)
+    st, sl = int(tr.status[-1]), float(tr.lam_star_sd[-1])
+    if st == 2:
+        assert 2 * sl <= 0.1 * tr.lam_star[-1], (tr.lam_star[-1], sl)
+    else:
+        assert st in (4, 5, 8), st
+    assert np.all(np.isfinite(tr.mu_star)) and sl > 0
+
+
+def test_the_interval_is_never_narrower_than_the_noise_floor_bound():
+    """Noise-free data: the residuals vanish, but the sd of lambda* keeps the Cramér-Rao sd of
+    the nominal noise (s_floor): it grows with the floor as sqrt-of-variance does (x10)."""
+    lam_star, _ = true_peak()
+    lam = abs_slip(lam_star)
+    mu = mf(lam)
+    cfg = OEConfig(c0=C, e0=E, sig_gain=0.0, w_floor=0.0, sig_c=10.0, sig_e=10.0)
+    a = identify_oe(lam, mu, mu, cfg, s_floor=1e-3).lam_star_sd[-1]
+    b = identify_oe(lam, mu, mu, cfg, s_floor=1e-2).lam_star_sd[-1]
+    assert a > 0 and 8.0 < b / a < 12.0, (a, b)
+
+
+def test_the_pinned_brake_gain_enters_the_mu_interval():
+    """With the gain pinned (default) the mu* sd includes sig_gain x mu*."""
+    lam_star, mu_star = true_peak()
+    lam = abs_slip(lam_star)
+    mu = mf(lam)
+    tr = identify_oe(lam, mu, mu, OEConfig(sig_gain=0.15), s_floor=1e-3)
+    assert tr.mu_star_sd[-1] >= 0.15 * tr.mu_star[-1] * 0.999, (tr.mu_star_sd[-1], mu_star)
+
+
+@pytest.mark.parametrize("seed", [0])
+def test_coverage_of_the_interval_on_noisy_synthetic_events(seed):
+    """40 events, white noise at the floor (sd 0.01 per sample): the 95 % interval of lambda*
+    covers the truth in at least 85 % of the valid events (binomial: 38/40 expected, 34 is
+    the 1st percentile), and no valid event is off by more than 4 sd."""
+    rng = np.random.default_rng(seed)
+    lam_star, mu_star = true_peak()
+    cfg = OEConfig(c0=C, e0=E, sig_gain=0.0)
+    s_floor = 0.01 / math.sqrt(cfg.window)
+    z = []
+    for _ in range(40):
+        lam = abs_slip(lam_star * rng.uniform(0.95, 1.05))
+        peak = true_peak(b=B * lam_star / (lam.max() / 1.3))[0]
+        mu = mf(lam, b=B * lam_star / (lam.max() / 1.3)) + 0.01 * rng.standard_normal(lam.size)
+        tr = identify_oe(lam, mu, mu, cfg, s_floor=s_floor)
+        if tr.status[-1] == 2:
+            z.append((tr.lam_star[-1] - peak) / tr.lam_star_sd[-1])
+    z = np.abs(np.array(z))
+    assert len(z) >= 30, len(z)
+    assert np.mean(z <= 2.0) >= 0.85 and z.max() < 4.0, (np.mean(z <= 2.0), z.max())
+
+
+def test_noise_floor_formula():
+    cfg = OEConfig(omega_noise=0.002, window=4)
+    got = noise_floor(cfg, jw=1.2, rw=0.31, fz=4000.0, dt=0.005)
+    sig_w = 0.002 * 25.0 / 0.31
+    assert got == pytest.approx(1.2 * math.sqrt(2) * sig_w / (4 * 0.005 * 0.31 * 4000.0))
+
+
+def test_pooled_events_keep_the_abs_cycles():
+    """A brake torque that dumps (ABS) ends the seed's event at the first release; the pooled
+    event runs through the cycles and ends at the brake release (after the gap)."""
+    n = 300
+    tb = np.full((n, 1), 1500.0)
+    tb[:20, 0] = np.linspace(0, 1500, 20)
+    for c in range(60, 240, 40):
+        tb[c:c + 10, 0] = 600.0          # dumps
+    tb[260:, 0] = 0.0
+    v = np.full(n, 25.0)
+    lam = np.full((n, 1), 0.05)
+    seed = find_events(tb, v, lam, FrictionSampleConfig())
+    pooled = find_events(tb, v, lam, FrictionSampleConfig(pool=True, pool_samples=400))
+    assert seed[0].stop <= 61, seed
+    assert len(pooled) == 1 and pooled[0].stop == 260 and pooled[0].reason == "release", pooled
