@@ -14,6 +14,10 @@ Run: ``python benchmarks/bench_friction.py [--study]``. Prints ratios measured i
    with paper noise on the four scored surfaces, for the default straight braking and for 27
    braking-event designs (pedal ramp, demand, slip-only ABS threshold), and the wheel-speed
    noise level at which 2 sd would be 4 %.
+5. ``--oe``: the wheel-dynamics fit (method "oe", the default) beside the seed's RLS: the
+   online step from Python [us per wheel-sample] (streaming objects on a pooled 260-sample
+   event) and the batch real-time factor of the whole pipeline on a 200 Hz production log
+   under the threshold ABS (targets: <= 20 us, >= 1000x). Figures: docs/friction_oe.md.
 
 Measured (2 cores, best of 9, load average 0.5 before and after): RLS 2159 events/s (1409x a
 scipy refit per sample, 13.5x one batch fit), RML+ML 1859 events/s; whole pipeline 1151x real
@@ -164,10 +168,68 @@ def bound() -> None:
     print("   best design per surface:", {r: round(v, 1) for r, v in best.items()})
 
 
+def oe_speed() -> None:
+    import dataclasses
+    import os
+
+    from contactpatch.bench.simulate import simulate
+    from contactpatch.estimators.friction_oe import WheelDynamicsPeakEstimator, identify_oe
+    from contactpatch.estimators.speed import estimate_speed
+    from contactpatch.vehicle.params import load_vehicle
+
+    load0 = os.getloadavg()[0]
+    lam = np.concatenate([np.linspace(0.0, 0.2, 60),
+                          0.13 + 0.06 * np.cos(np.linspace(0, 18 * np.pi, 200))])
+    mu = 1.1 * np.sin(1.65 * np.arctan(12.0 * lam))
+    mu = mu + 0.01 * np.random.default_rng(0).standard_normal(lam.size)
+    identify_oe(lam, mu, mu)    # compile / load cache
+
+    def oe_stream():
+        est = WheelDynamicsPeakEstimator(nmax=260)
+        for a, b in zip(lam, mu, strict=True):
+            est.step(a, b, b)
+
+    def rls_stream():
+        est = fp.FrictionPeakEstimator(config=fp.FrictionPeakConfig(method="rls"))
+        for a, b in zip(lam, mu, strict=True):
+            est.step(a, b)
+
+    rls_stream()
+    n = len(lam)
+    t_oe = _best_of(oe_stream, repeat=5) / n
+    t_rls = _best_of(rls_stream, repeat=5) / n
+    t_batch = _best_of(lambda: identify_oe(lam, mu, mu), repeat=5)
+    print("5. online step from Python, one pooled event of 260 samples (refit every 20)")
+    print(f"   OE  step  {1e6 * t_oe:8.1f} us per wheel-sample (target <= 20 us)")
+    print(f"   RLS step  {1e6 * t_rls:8.1f} us per wheel-sample (the seed's bank, 96 filters)")
+    print(f"   OE  batch {1e3 * t_batch:8.2f} ms per event ({1e6 * t_batch / n:.1f} us per "
+          "sample, no Python per sample)")
+    vp = load_vehicle()
+    sim = simulate("straight-braking", road="asphalt_dry", noise="production",
+                   abs="threshold", speed_kph=100.0)
+    df, opt = sim.table, fp.config_for_log(sim.meta)
+    duration = float(df["t"].iloc[-1] - df["t"].iloc[0])
+    for name, cfg in (("OE", opt), ("RLS", dataclasses.replace(opt, method="rls"))):
+        def pipeline(df=df, cfg=cfg):
+            v = estimate_speed(df, vp).vx
+            fp.estimate_friction_peak(df, vp, cfg, speed=v).to_frame()
+
+        pipeline()
+        t = _best_of(pipeline, repeat=5)
+        print(f"   {name:3s} whole pipeline, 200 Hz production log ({duration:.2f} s): "
+              f"{duration / t:7.0f}x real time ({1e3 * t:.1f} ms; target >= 1000x)")
+    print(f"   load average {load0:.1f} before, {os.getloadavg()[0]:.1f} after")
+
+
 if __name__ == "__main__":
+    if "--oe-only" in sys.argv:
+        oe_speed()
+        sys.exit(0)
     events_per_second()
     pipeline_real_time()
     if "--study" in sys.argv:
         study()
     if "--bound" in sys.argv:
         bound()
+    if "--oe" in sys.argv:
+        oe_speed()

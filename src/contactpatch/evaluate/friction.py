@@ -49,8 +49,8 @@ PUBLISHED = (
 )
 """The published figures of [ST] Tables 8.4/8.5, printed in the notes beside ours."""
 
-METHOD_LABEL = {"oe": "OE", "rls": "RLS", "rls_burckhardt": "RLS (Burckhardt, no offset)", "rml_ml": "RML+ML",
-                "rls_rational": "RLS (rational LP)"}
+METHOD_LABEL = {"oe": "OE", "rls": "RLS", "rls_burckhardt": "RLS (Burckhardt, no offset)",
+                "rml_ml": "RML+ML", "rls_rational": "RLS (rational LP)"}
 """Column ``method`` of each identification method."""
 
 TITLE = ("Friction peak lambda*/mu* per braking event (Savaresi & Tanelli Tables 8.4/8.5 "
