@@ -62,7 +62,7 @@ def test_evaluate_gives_the_book_table_with_published_numbers_beside():
     for col in ("true lambda*", "samples", "seconds", "lambda*_hat", "lambda %", "ABS sample",
                 "%lambda_ACT", "true mu*", "mu*_hat", "mu %"):
         assert col in mt.data.columns, col
-    assert set(mt.data["method"]) == {"RLS", "RML+ML"}
+    assert set(mt.data["method"]) == {"OE", "RLS", "RML+ML"}
     assert set(mt.data["v"]) == {"measured", "estimated"}
     assert set(mt.data["wheel"]) == {"fl", "fr", "rl", "rr"}
     assert any("0.0955" in n for n in mt.notes) and any("0.0953" in n for n in mt.notes)

@@ -2,8 +2,9 @@
 
 Each wheel's running estimate is shown on the rows of its event; between events the final
 estimate of the last completed event is held, with the status of what it holds (3 for a valid
-estimate, 4/5 for a flagged lower bound); before any estimate the fill (0, sd 1, flag 0). A
-row with a missing input shows a valid value as held (3).
+estimate, 4/5/8 for a flagged one); before any estimate the fill (0, sd 1, flag 0). An event
+too short to fit (6) flags its own rows and leaves the hold as it was. A row with a missing
+input shows a valid value as held (3).
 """
 
 from __future__ import annotations
@@ -54,10 +55,12 @@ def hold_tracks(samples, events, n_rows: int, initial=None):
                 vals[e.start:e.stop, w] = np.column_stack(
                     [tr.lam_star, tr.mu_star, tr.lam_star_sd, tr.mu_star_sd])
                 flag[e.start:e.stop, w] = tr.status
-                last = vals[e.stop - 1, w].copy()
-                # a hold keeps the final status of what it holds unless that was valid
                 fin = int(tr.status[-1])
-                last_flag = _S.HELD if fin == _S.VALID else fin
+                if fin != _S.TOO_SHORT:
+                    # a hold keeps the final status of what it holds unless that was valid
+                    last = vals[e.stop - 1, w].copy()
+                    last_flag = _S.HELD if fin == _S.VALID else fin
+                # a too-short event flags its own rows and leaves the hold as it was
             elif last is not None:
                 vals[e.start:e.stop, w] = last
                 flag[e.start:e.stop, w] = last_flag
@@ -85,4 +88,9 @@ def hold_tracks(samples, events, n_rows: int, initial=None):
         # no-peak/implausible value keeps its flag)
         gap = ~s.row_valid & (hflag == _S.VALID)
         hflag[gap] = _S.HELD
+        # nor is it part of an event too short to fit: no estimate there
+        short = ~s.row_valid & (hflag == _S.TOO_SHORT)
+        hflag[short] = _S.NONE
+        held[short, :2] = FILL
+        held[short, 2:] = FILL_SD
     return held, hflag, finals, final_flags
