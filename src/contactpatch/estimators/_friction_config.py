@@ -14,9 +14,12 @@ from contactpatch.errors import InputError
 from contactpatch.estimators._peak_kernels import Method, Status
 from contactpatch.estimators.friction_samples import FrictionSampleConfig
 
-METHODS = {"oe": -1, "rls": Method.BANK_OFFSET, "rls_burckhardt": Method.BANK,
+METHODS = {"rls": Method.BANK_OFFSET, "rls_burckhardt": Method.BANK,
            "rls_rational": Method.RATIONAL, "rml_ml": Method.RML_ML}
-"""Method names of the identification and their kernel codes."""
+"""Method names of the (lambda, mu)-sample identification and their kernel codes; the log-level
+methods are these and "oe" (:data:`LOG_METHODS`)."""
+LOG_METHODS = ("oe", *METHODS)
+"""Every method a log can be identified with ("oe": the wheel-dynamics fit, friction_oe.py)."""
 _CODES = {name: int(code) for name, code in METHODS.items()}
 
 
@@ -36,7 +39,7 @@ class OEConfig:
     window : int [samples]
         Samples per residual window (4 = 20 ms at 200 Hz).
     update_every : int [samples]
-        Samples between refits (20 = 0.1 s, about one ABS cycle).
+        Samples between refits (40 = 0.2 s, about two ABS cycles).
     n_min : int [samples]
         Samples before the first fit.
     c0, sig_c : float [-]
@@ -72,7 +75,7 @@ class OEConfig:
     """
 
     window: int = 4
-    update_every: int = 20
+    update_every: int = 40
     n_min: int = 40
     c0: float = 1.65
     sig_c: float = 0.25
@@ -153,8 +156,8 @@ class FrictionPeakConfig:
     oe: OEConfig = field(default_factory=OEConfig)
 
     def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise InputError(f"friction method '{self.method}': choose {', '.join(METHODS)}",
+        if self.method not in LOG_METHODS:
+            raise InputError(f"friction method '{self.method}': choose {', '.join(LOG_METHODS)}",
                              channel="method")
         if not 0.5 < self.forgetting <= 1.0:
             raise InputError("forgetting factor must be in (0.5, 1]", channel="forgetting")

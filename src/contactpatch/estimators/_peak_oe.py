@@ -34,8 +34,9 @@ from contactpatch.estimators._layout import layout
 Cfg = layout("Cfg", "H", "EVERY", "N_MIN", "C0", "SIG_C", "E0", "SIG_E", "SIG_G", "SIG_D",
              "S_FLOOR", "W_FLOOR", "TOL", "TOL_REACHED", "PEAK_FRAC", "ITERS", "FIT_G", "MU_LOW")
 """Packed settings of the fit (friction_oe.OEConfig fills them)."""
-Misc = layout("Misc", "COUNT", "LAM_SEEN", "MU_SEEN", "UPDATES")
-"""Slots of ``misc``: samples so far, largest slip and friction sample seen, fits so far."""
+Misc = layout("Misc", "COUNT", "LAM_SEEN", "MU_SEEN", "UPDATES", "S2")
+"""Slots of ``misc``: samples so far, largest slip and friction sample seen, fits so far, the
+residual variance of the last fit."""
 OutOE = layout("OutOE", "LAM", "MU", "LAM_SD", "MU_SD", "STATUS", "STIFF", "MU_USED", "UTIL",
                "UTIL_SD", "LAM_STAT_SD", "SPREAD", "GAIN", "OFFSET", "TAU")
 """Columns of the output block: lambda*, mu*, their sd, status, braking stiffness dmu/dlam at 0
@@ -338,23 +339,27 @@ def _update(cfg, buf, n, par, misc, last):
     rss = np.zeros(2)
     r = np.empty(m)
     fresh = np.empty(NPAR)
+    # the first fit: a start from the data, two passes (s2 re-estimated); later fits: a warm
+    # start from the last fit (few iterations), and every 4th fit also a fresh start from the
+    # data (kept if better): the cost of an update stays near one LM run per family
+    fresh_too = first or int(misc[Misc.UPDATES]) % 4 == 0
     for fam in range(2):
-        # warm start from the last fit, and a fresh start from the data; keep the better
         _init_params(fam, wl, wa, wb, fresh)
         if first:
             for i in range(NPAR):
                 par[fam, i] = fresh[i]
-        s2 = sfl2
-        for _pass in range(2):
-            c_warm = _lm(fam, par[fam], cfg, s2, sw, wa, wb, iters)
-            c_fresh = _lm(fam, fresh, cfg, s2, sw, wa, wb, iters)
-            if c_fresh < c_warm:
-                for i in range(NPAR):
-                    par[fam, i] = fresh[i]
+        s2 = max(misc[Misc.S2], sfl2) if not first else sfl2
+        for _pass in range(2 if first else 1):
+            c_warm = _lm(fam, par[fam], cfg, s2, sw, wa, wb, iters if first else 8)
+            if fresh_too and not first:
+                c_fresh = _lm(fam, fresh, cfg, s2, sw, wa, wb, iters)
+                if c_fresh < c_warm:
+                    for i in range(NPAR):
+                        par[fam, i] = fresh[i]
             ss = _residuals(fam, par[fam], sw, wa, wb, r)
             s2 = max(ss / max(m - NPAR, 1), sfl2)
-            for i in range(NPAR):
-                fresh[i] = par[fam, i]
+        if fam == 0:
+            misc[Misc.S2] = s2
         rss[fam] = _residuals(fam, par[fam], sw, wa, wb, r)
     # the primary family's interval
     ss = rss[0]

@@ -110,7 +110,7 @@ def identify(lam, mu, config: FrictionPeakConfig | None = None) -> PeakTrack:
     if config.method == "oe":
         from contactpatch.estimators.friction_oe import identify_oe
 
-        return identify_oe(lam, mu, None, config.oe, nmax=max(len(lam), 1))
+        return identify_oe(lam, mu, None, config.oe, nmax=config.samples.pool_samples)
     grid = _grid(config)
     state = _k.new_state(len(grid), config.n_init)
     out = np.zeros((len(lam), _OUT.SIZE))
@@ -131,9 +131,9 @@ class FrictionPeakEventState:
     Parameters
     ----------
     arrays : tuple of numpy.ndarray [per slot, see :mod:`._peak_kernels`]
-        The kernel's state arrays (th, pm, cost, buf, misc, acc), stored as read-only copies.
+        The kernel's state arrays (th, pm, cost, buf, misc, acc; "oe": buf, par, misc, last).
     n_grid : int [-]
-        Size of the lambda* grid the state belongs to (checked against the estimator's config).
+        Size of the lambda* grid (method "oe": of the event buffer) the state belongs to.
     """
 
     arrays: tuple
@@ -174,6 +174,15 @@ class FrictionPeakEstimator:
         self._grid = _grid(self._config)
         self._noise = _noise(self._config)
         self._out = np.zeros((1, _OUT.SIZE))
+        self._oe = self._config.method == "oe"
+        if self._oe:    # the (lam, mu) face of the wheel-dynamics fit (friction_oe.py)
+            from contactpatch.estimators import _peak_oe
+            from contactpatch.estimators.friction_oe import _packed
+
+            self._oe_k = _peak_oe
+            self._oe_cfg = _packed(self._config.oe, 0.01)
+            self._out = np.zeros((1, int(_peak_oe.OutOE.SIZE)))
+            self._zero = np.zeros(1)
         self.reset()
         if state is not None:
             self.state = state
@@ -186,21 +195,29 @@ class FrictionPeakEstimator:
     @property
     def state(self) -> FrictionPeakEventState:
         """The state inside the current event (a copy); assigning one replaces it (copied)."""
-        return FrictionPeakEventState(self._state, len(self._grid))
+        return FrictionPeakEventState(self._state, self._size())
 
     @state.setter
     def state(self, st: FrictionPeakEventState) -> None:
         if not isinstance(st, FrictionPeakEventState):
             raise TypeError(f"state must be a FrictionPeakEventState, not {type(st).__name__}")
-        fresh = _k.new_state(len(self._grid), self._config.n_init)
-        if st.n_grid != len(self._grid) or any(
+        fresh = self._fresh()
+        if st.n_grid != self._size() or any(
                 a.shape != b.shape for a, b in zip(st.arrays, fresh, strict=True)):
             raise ValueError("state belongs to another configuration (grid or n_init differ)")
         self._state = tuple(np.array(a, dtype=float) for a in st.arrays)
 
+    def _size(self) -> int:
+        return self._config.samples.pool_samples if self._oe else len(self._grid)
+
+    def _fresh(self):
+        if self._oe:
+            return self._oe_k.new_state(self._config.samples.pool_samples)
+        return _k.new_state(len(self._grid), self._config.n_init)
+
     def reset(self) -> None:
         """Forget the current event."""
-        self._state = _k.new_state(len(self._grid), self._config.n_init)
+        self._state = self._fresh()
 
     def step(self, lam: float, mu: float) -> FrictionPeakSample:
         """One sample of the event.
@@ -218,8 +235,12 @@ class FrictionPeakEstimator:
             The estimate after this sample.
         """
         c = self._config
-        _k.process(_CODES[c.method], self._grid, c.forgetting, c.n_init, c.p0, self._noise,
-                   *self._state, np.array([float(lam)]), np.array([float(mu)]), self._out)
+        if self._oe:
+            self._oe_k.process(self._oe_cfg, *self._state, np.array([float(lam)]),
+                               np.array([float(mu)]), self._zero, self._out)
+        else:
+            _k.process(_CODES[c.method], self._grid, c.forgetting, c.n_init, c.p0, self._noise,
+                       *self._state, np.array([float(lam)]), np.array([float(mu)]), self._out)
         r = self._out[0]
         return FrictionPeakSample(float(r[_OUT.LAM]), float(r[_OUT.MU]), float(r[_OUT.LAM_SD]),
                                   float(r[_OUT.MU_SD]), int(r[_OUT.STATUS]))
@@ -479,9 +500,9 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
     vehicle : VehicleParams, optional
         The vehicle the estimator believes; default sedan.
     config : FrictionPeakConfig, optional
-        Settings; default ``config_for_log(None)``: the wheel-dynamics fit "oe" (pass
-        :func:`config_for_log` of the log's metadata to adapt the torque filter and the
-        noise floor to its sensor chain).
+        Settings; default :class:`FrictionPeakConfig` (the seed's RLS);
+        :func:`config_for_log` gives a log's default, the wheel-dynamics fit "oe" with the
+        torque filter and the noise floor of its sensor chain (what the runner uses).
     state : FrictionPeakState, optional
         Estimates held from a previous log of the same car (``result.state``): shown (flag
         3/4/5) until this log gives new ones. The signal filters start afresh.
@@ -499,7 +520,6 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
         As :func:`identify_log` (and :func:`~contactpatch.estimators.speed.estimate_speed`).
     """
     vehicle = load_vehicle() if vehicle is None else vehicle
-    config = config_for_log(None) if config is None else config
     if state is not None and not isinstance(state, FrictionPeakState):
         raise TypeError(f"state must be a FrictionPeakState, not {type(state).__name__}")
     if speed is None:
