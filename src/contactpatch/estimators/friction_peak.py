@@ -480,8 +480,9 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
         track = identify_oe(lam, mu, s.mu_brake[sl, ev.wheel], oe, floor,
                             nmax=config.samples.pool_samples)
         if ev.n < config.oe.n_min:
-            st = np.full(ev.n, Status.TOO_SHORT, dtype=np.int8)
-            track = dataclasses.replace(track, status=st)
+            # the seed's contract for an event too short to estimate: no estimate (flag 0),
+            # the hold unchanged
+            track = None
         results.append(EventResult(ev.wheel, ev.start, ev.stop, float(s.t[ev.start]),
                                    abs_sample, ev.reason, track))
     return FrictionPeakResult(s, tuple(results), config, n_rows, state)
