@@ -18,6 +18,8 @@ Run: ``python benchmarks/bench_friction.py [--study]``. Prints ratios measured i
    online step from Python [us per wheel-sample] (streaming objects on a pooled 260-sample
    event) and the batch real-time factor of the whole pipeline on a 200 Hz production log
    under the threshold ABS (targets: <= 20 us, >= 1000x). Figures: docs/friction_oe.md.
+   Measured (load 10.8 on 2 cores, shared): OE step 56 us, RLS step 8.0 us per wheel-sample;
+   OE batch 16 ms per 260-sample event; whole pipeline OE 30x, RLS 208x real time (4.76 s log).
 
 Measured (2 cores, best of 9, load average 0.5 before and after): RLS 2159 events/s (1409x a
 scipy refit per sample, 13.5x one batch fit), RML+ML 1859 events/s; whole pipeline 1151x real

@@ -167,3 +167,26 @@ def test_pooled_events_keep_the_abs_cycles():
     pooled = find_events(tb, v, lam, FrictionSampleConfig(pool=True, pool_samples=400))
     assert seed[0].stop <= 61, seed
     assert len(pooled) == 1 and pooled[0].stop == 260 and pooled[0].reason == "release", pooled
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "target (issue section 5): a 200 Hz log at >= 1000x real time in batch, i.e. a pooled "
+    "260-sample event (1.3 s) of one wheel in <= 0.33 ms (four wheels). Measured 16 ms per "
+    "event (load 10.8 on 2 cores; 30x real time for the whole pipeline on a production log, "
+    "the seed's RLS 208x); the online step 56 us per wheel-sample against <= 20 us "
+    "(benchmarks/bench_friction.py --oe)."))
+def test_batch_event_within_the_real_time_budget():
+    import time
+
+    lam_star, _ = true_peak()
+    lam = abs_slip(lam_star, n=260)
+    mu = mf(lam) + 0.01 * np.random.default_rng(0).standard_normal(lam.size)
+    identify_oe(lam, mu, mu)
+    best = min(_timed(lambda: identify_oe(lam, mu, mu), time) for _ in range(5))
+    assert best <= 1.3 / 1000 / 4, best
+
+
+def _timed(fn, time):
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0

@@ -21,7 +21,7 @@ def dry_production():
     from contactpatch.bench.simulate import simulate
 
     sim = simulate("straight-braking", road="asphalt_dry", noise="production", seed=0,
-                   tyre_model="mf", speed_kph=120.0, abs="threshold")
+                   tyre_model="mf", speed_kph=90.0, abs="threshold")
     return friction_table(sim.table, sim.meta, methods=("oe", "rls"))
 
 
