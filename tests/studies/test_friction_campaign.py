@@ -51,10 +51,11 @@ def test_no_valid_oe_estimate_beyond_3_sd_on_dry_production(dry_production):
 
 @pytest.mark.xfail(strict=True, reason=(
     "target: >= 80 % of events valid with median |lambda %| <= 3 and |mu %| <= 2 on dry "
-    "asphalt, production, MF truth. Measured on this case (FL FR RL RR, estimated speed): no "
-    "wheel valid; the front wheels flagged 'wide interval' (peak passed, 2 sd of lambda* "
-    "40-100 %), the rears 'no peak'; lambda* -7 .. +28 %, mu* -11 .. +2 % (90 km/h, "
-    "docs/friction_oe.md)."))
+    "asphalt, production, MF truth. Measured on this case (90 km/h, seed 0, estimated speed): "
+    "no wheel valid; FL, FR 'wide interval' (lambda* -1.4 / -8.1 %, sd 48.6 / 27.8 %; mu* "
+    "+7.0 / +6.7 %, sd 16.5 / 16.3 %), RL, RR 'no peak' (lower bound +29.5 %). Over the "
+    "st-friction campaign (24 cases, grip surfaces, production): 0 of 32 events valid per "
+    "truth; median |lambda %| 24.6 (MF) / 19.4 (brush), |mu %| 7.2 / 4.8 (docs/friction_oe.md)."))
 def test_target_valid_share_and_accuracy_on_dry_production(dry_production):
     d = _oe(dry_production)
     assert d["valid"].mean() >= 0.8, d[["wheel", "status", "lambda %", "mu %"]]
