@@ -79,9 +79,13 @@ def test_paper_noise_bound_on_lambda_star_is_wider_than_the_issue_target():
 def _fl_track(road: str, noise: str):
     from contactpatch.estimators.friction_peak import config_for_log, identify_log
 
+    import dataclasses
+
     sim = run(road, noise)
+    # the seed's RLS (a log's default method is now "oe")
+    opt = dataclasses.replace(config_for_log(sim.meta), method="rls")
     res = identify_log(sim.table, vehicle_from_meta(sim.meta),
-                       sim.table["vx_ref"].to_numpy(float), config_for_log(sim.meta))
+                       sim.table["vx_ref"].to_numpy(float), opt)
     ev = next(e for e in res.events if e.wheel == 0)
     return ev.track, float(sim.table["true_slip_peak_fl"].iloc[-1])
 

@@ -167,8 +167,12 @@ def test_lambda_act_is_the_estimate_at_the_constant_slip_threshold_not_the_final
 
     d = rls(table(wheels=("fl",)))
     sim = run("asphalt_dry")
+    # the RLS rows against the RLS identification (a log's default method is now "oe")
+    import dataclasses
+
+    opt = dataclasses.replace(config_for_log(sim.meta), method="rls")
     res = identify_log(sim.table, vehicle_from_meta(sim.meta),
-                       sim.table["vx_ref"].to_numpy(float), config_for_log(sim.meta))
+                       sim.table["vx_ref"].to_numpy(float), opt)
     ev = next(e for e in res.events if e.wheel == 0)
     lam = res.samples.lam[ev.start:ev.stop, 0]
     k = int(np.argmax(lam >= 0.08)) + 1
