@@ -77,9 +77,9 @@ def test_paper_noise_bound_on_lambda_star_is_wider_than_the_issue_target():
 
 
 def _fl_track(road: str, noise: str):
-    from contactpatch.estimators.friction_peak import config_for_log, identify_log
-
     import dataclasses
+
+    from contactpatch.estimators.friction_peak import config_for_log, identify_log
 
     sim = run(road, noise)
     # the seed's RLS (a log's default method is now "oe")

@@ -54,7 +54,7 @@ def test_no_valid_oe_estimate_beyond_3_sd_on_dry_production(dry_production):
     "asphalt, production, MF truth. Measured on this case (90 km/h, seed 0, estimated speed): "
     "no wheel valid; FL, FR 'wide interval' (lambda* -1.4 / -8.1 %, sd 48.6 / 27.8 %; mu* "
     "+7.0 / +6.7 %, sd 16.5 / 16.3 %), RL, RR 'no peak' (lower bound +29.5 %). Over the "
-    "st-friction campaign (24 cases, grip surfaces, production): 0 of 32 events valid per "
+    "st-friction campaign (24 cases, grip surfaces, production): 0 of 16 events valid per "
     "truth; median |lambda %| 24.6 (MF) / 19.4 (brush), |mu %| 7.2 / 4.8 (docs/friction_oe.md)."))
 def test_target_valid_share_and_accuracy_on_dry_production(dry_production):
     d = _oe(dry_production)
