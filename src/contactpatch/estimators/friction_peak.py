@@ -35,6 +35,7 @@ Measurements behind these choices: docs/notes/friction_peak.md.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -47,9 +48,11 @@ from contactpatch.estimators import _peak_kernels as _k
 from contactpatch.estimators._friction_config import (
     _CODES,
     METHODS,
+    OE_NOISE,
     STATUS,
     FrictionPeakConfig,
     FrictionPeakSample,
+    OEConfig,
     PeakTrack,
     _check_config,
     _grid,
@@ -104,6 +107,10 @@ def identify(lam, mu, config: FrictionPeakConfig | None = None) -> PeakTrack:
         raise InputError(f"lam and mu must be 1-D of one length, got {lam.shape}, {mu.shape}")
     if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(mu))):
         raise InputError("friction samples contain NaN/inf", channel="lam/mu")
+    if config.method == "oe":
+        from contactpatch.estimators.friction_oe import identify_oe
+
+        return identify_oe(lam, mu, None, config.oe, nmax=config.samples.pool_samples)
     grid = _grid(config)
     state = _k.new_state(len(grid), config.n_init)
     out = np.zeros((len(lam), _OUT.SIZE))
@@ -124,9 +131,9 @@ class FrictionPeakEventState:
     Parameters
     ----------
     arrays : tuple of numpy.ndarray [per slot, see :mod:`._peak_kernels`]
-        The kernel's state arrays (th, pm, cost, buf, misc, acc), stored as read-only copies.
+        The kernel's state arrays (th, pm, cost, buf, misc, acc; "oe": buf, par, misc, last).
     n_grid : int [-]
-        Size of the lambda* grid the state belongs to (checked against the estimator's config).
+        Size of the lambda* grid (method "oe": of the event buffer) the state belongs to.
     """
 
     arrays: tuple
@@ -167,6 +174,15 @@ class FrictionPeakEstimator:
         self._grid = _grid(self._config)
         self._noise = _noise(self._config)
         self._out = np.zeros((1, _OUT.SIZE))
+        self._oe = self._config.method == "oe"
+        if self._oe:    # the (lam, mu) face of the wheel-dynamics fit (friction_oe.py)
+            from contactpatch.estimators import _peak_oe
+            from contactpatch.estimators.friction_oe import _packed
+
+            self._oe_k = _peak_oe
+            self._oe_cfg = _packed(self._config.oe, 0.01)
+            self._out = np.zeros((1, int(_peak_oe.OutOE.SIZE)))
+            self._zero = np.zeros(1)
         self.reset()
         if state is not None:
             self.state = state
@@ -179,21 +195,29 @@ class FrictionPeakEstimator:
     @property
     def state(self) -> FrictionPeakEventState:
         """The state inside the current event (a copy); assigning one replaces it (copied)."""
-        return FrictionPeakEventState(self._state, len(self._grid))
+        return FrictionPeakEventState(self._state, self._size())
 
     @state.setter
     def state(self, st: FrictionPeakEventState) -> None:
         if not isinstance(st, FrictionPeakEventState):
             raise TypeError(f"state must be a FrictionPeakEventState, not {type(st).__name__}")
-        fresh = _k.new_state(len(self._grid), self._config.n_init)
-        if st.n_grid != len(self._grid) or any(
+        fresh = self._fresh()
+        if st.n_grid != self._size() or any(
                 a.shape != b.shape for a, b in zip(st.arrays, fresh, strict=True)):
             raise ValueError("state belongs to another configuration (grid or n_init differ)")
         self._state = tuple(np.array(a, dtype=float) for a in st.arrays)
 
+    def _size(self) -> int:
+        return self._config.samples.pool_samples if self._oe else len(self._grid)
+
+    def _fresh(self):
+        if self._oe:
+            return self._oe_k.new_state(self._config.samples.pool_samples)
+        return _k.new_state(len(self._grid), self._config.n_init)
+
     def reset(self) -> None:
         """Forget the current event."""
-        self._state = _k.new_state(len(self._grid), self._config.n_init)
+        self._state = self._fresh()
 
     def step(self, lam: float, mu: float) -> FrictionPeakSample:
         """One sample of the event.
@@ -211,8 +235,12 @@ class FrictionPeakEstimator:
             The estimate after this sample.
         """
         c = self._config
-        _k.process(_CODES[c.method], self._grid, c.forgetting, c.n_init, c.p0, self._noise,
-                   *self._state, np.array([float(lam)]), np.array([float(mu)]), self._out)
+        if self._oe:
+            self._oe_k.process(self._oe_cfg, *self._state, np.array([float(lam)]),
+                               np.array([float(mu)]), self._zero, self._out)
+        else:
+            _k.process(_CODES[c.method], self._grid, c.forgetting, c.n_init, c.p0, self._noise,
+                       *self._state, np.array([float(lam)]), np.array([float(mu)]), self._out)
         r = self._out[0]
         return FrictionPeakSample(float(r[_OUT.LAM]), float(r[_OUT.MU]), float(r[_OUT.LAM_SD]),
                                   float(r[_OUT.MU_SD]), int(r[_OUT.STATUS]))
@@ -409,8 +437,15 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
     if speed.shape != t.shape:
         raise InputError(f"speed must have one value per row ({len(t)}), got {speed.shape}",
                          channel="speed")
+    oe = config.method == "oe"
+    # kinematic slip: it lines up with the friction samples (the same filter's delay); the
+    # relaxed slip lags them by sigma/v (docs/friction_oe.md, "Alignment")
+    scfg = dataclasses.replace(config.samples, pool=True, relaxation=False) if oe \
+        else config.samples
     s = compute_samples(t, omega, brake, drive, speed, ax, ay, yaw, vehicle,
-                        radius=radius, config=config.samples)
+                        radius=radius, config=scfg)
+    if oe:
+        return _identify_log_oe(s, vehicle, config, len(df), state)
     results = []
     for ev in s.events:
         lam = s.lam[ev.start:ev.stop, ev.wheel]
@@ -423,6 +458,34 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
         results.append(EventResult(ev.wheel, ev.start, ev.stop, float(s.t[ev.start]),
                                    abs_sample, ev.reason, track))
     return FrictionPeakResult(s, tuple(results), config, len(df), state)
+
+
+def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: FrictionPeakConfig,
+                     n_rows: int, state) -> FrictionPeakResult:
+    """The wheel-dynamics fit on every pooled event of one log (method "oe")."""
+    from contactpatch.estimators.friction_oe import identify_oe, noise_floor, shape_prior
+    from contactpatch.vehicle.loads import wheel_loads
+
+    fz0 = wheel_loads(vehicle, np.zeros(1), np.zeros(1))[0]
+    dt = 1.0 / config.samples.rate_hz
+    results = []
+    for ev in s.events:
+        sl = slice(ev.start, ev.stop)
+        lam, mu = s.lam[sl, ev.wheel], s.mu[sl, ev.wheel]
+        c0, e0 = shape_prior(vehicle, float(np.mean(s.fz[sl, ev.wheel])))
+        oe = dataclasses.replace(config.oe, c0=c0, e0=e0)
+        hit = np.nonzero(lam >= config.abs_threshold)[0]
+        abs_sample = int(hit[0]) + 1 if len(hit) else 0
+        floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
+        track = identify_oe(lam, mu, s.mu_brake[sl, ev.wheel], oe, floor,
+                            nmax=config.samples.pool_samples)
+        if ev.n < config.oe.n_min:
+            # the seed's contract for an event too short to estimate: no estimate (flag 0),
+            # the hold unchanged
+            track = None
+        results.append(EventResult(ev.wheel, ev.start, ev.stop, float(s.t[ev.start]),
+                                   abs_sample, ev.reason, track))
+    return FrictionPeakResult(s, tuple(results), config, n_rows, state)
 
 
 def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = None,
@@ -438,8 +501,9 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
     vehicle : VehicleParams, optional
         The vehicle the estimator believes; default sedan.
     config : FrictionPeakConfig, optional
-        Settings; default :class:`FrictionPeakConfig` (:func:`config_for_log` adapts the
-        torque filter to a log's sensor chain).
+        Settings; default :class:`FrictionPeakConfig` (the seed's RLS);
+        :func:`config_for_log` gives a log's default, the wheel-dynamics fit "oe" with the
+        torque filter and the noise floor of its sensor chain (what the runner uses).
     state : FrictionPeakState, optional
         Estimates held from a previous log of the same car (``result.state``): shown (flag
         3/4/5) until this log gives new ones. The signal filters start afresh.
@@ -485,6 +549,12 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
     from contactpatch.estimators._conditioning import production_log
 
     prod = production_log(meta)
+    profile = "production" if prod else str((meta or {}).get("noise", "none"))
+    # the brake torque of a production log is modelled (pressure x believed gain, +-15 %
+    # pad friction); the bench's none/paper logs carry the plant's torque
+    oe = OEConfig(omega_noise=OE_NOISE.get(profile, OE_NOISE["production"]),
+                  sig_gain=0.15 if prod else 0.02)
     return FrictionPeakConfig(
+        method="oe",
         samples=FrictionSampleConfig(torque_lowpass_hz=sensor_lowpass_hz(meta),
-                                     compensate_attitude=prod, learn_offsets=prod))
+                                     compensate_attitude=prod, learn_offsets=prod), oe=oe)
