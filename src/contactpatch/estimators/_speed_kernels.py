@@ -40,6 +40,8 @@ from contactpatch._jit import formula, kernel
 from contactpatch.conventions import V_MIN_SLIP
 from contactpatch.estimators._conditioning import pitch_inverse
 from contactpatch.estimators._layout import layout
+from contactpatch.estimators._speed_brake import brake_measurement
+from contactpatch.estimators._speed_kf import _predict, _update
 from contactpatch.estimators._plausibility import (  # noqa: F401 - the codes, re-exported
     ACC_MAX,
     QUAL_GOOD,
@@ -55,7 +57,9 @@ from contactpatch.estimators._plausibility import (  # noqa: F401 - the codes, r
 
 PAR_FIELDS = ("q_v", "q_b", "q_a", "q_d", "r_meas", "r_gate", "slip_gate", "acc_gate",
               "slip_scale", "brake_on", "ax_brake", "tau_radius", "tau_wheel_acc", "v0_sd",
-              "b0_sd", "up_gate", "v_wheel_max", "a_wheel_max", "compensate_attitude")
+              "b0_sd", "up_gate", "v_wheel_max", "a_wheel_max", "compensate_attitude",
+              "abs_wheels", "q_k", "k0_sd", "slip0", "stiff_brake", "sd_slip0", "sd_slip_mu",
+              "mu_gate", "r_brake", "innov_gate", "v_abs_min")
 """The filter's tuning parameters (the fields of SpeedConfig, units there)."""
 
 Par = layout("Par", *(name.upper() for name in PAR_FIELDS))
@@ -63,11 +67,13 @@ Par = layout("Par", *(name.upper() for name in PAR_FIELDS))
 Params = namedtuple("Params", PAR_FIELDS)
 """The tuning parameters inside the kernel (floats)."""
 
-Geo = layout("Geo", "R_NOM", ("Y", 4), ("DRIVEN", 4), "K_PITCH")
+Geo = layout("Geo", "R_NOM", ("Y", 4), ("DRIVEN", 4), "K_PITCH", "M", "LF", "LR", "H", "JW")
 """Slots of the packed vehicle geometry: nominal radius [m], wheel y [m] (left positive),
-driven (1/0); wheel order FL FR RL RR; the believed pitch gradient [rad/(m/s^2)]."""
-Geometry = namedtuple("Geometry", ["r_nom", "y", "driven"])
-"""The vehicle geometry inside the kernel: r_nom [m], y (4 floats) [m], driven (4 bools)."""
+driven (1/0); wheel order FL FR RL RR; the believed pitch gradient [rad/(m/s^2)]; mass [kg],
+CoG to front and rear axle [m], CoG height [m], wheel inertia [kg m^2]."""
+Geometry = namedtuple("Geometry", ["r_nom", "y", "driven", "m", "lf", "lr", "h", "jw"])
+"""The vehicle geometry inside the kernel: r_nom [m], y (4 floats) [m], driven (4 bools),
+m [kg], lf, lr, h [m], jw [kg m^2]."""
 
 _FILTER = (("x", 3),            # x = [v [m/s], b [m/s^2] (a without ax), d [-]]
            ("P", 6),            # covariance of x, upper triangle p00 p01 p02 p11 p12 p22
@@ -79,7 +85,8 @@ _FILTER = (("x", 3),            # x = [v [m/s], b [m/s^2] (a without ax), d [-]]
            ("om_prev", 4),      # previous omega [rad/s] ...
            ("om_prev_ok", 4),   # ... and whether it was valid
            ("ax_prev", 1),      # previous sample's ax (first-order hold of the prediction)
-           ("ax_prev_ok", 1))   # ... and whether it was valid
+           ("ax_prev_ok", 1),   # ... and whether it was valid
+           ("kmode", 1))        # the third state is the ax scale error (braking, abs_wheels)
 _HELD = (("ax", 1), ("yaw", 1), ("steer", 1), ("omega", 4), ("brake", 4), ("drive", 4),
          ("om_since", 4))      # samples since each wheel's held speed was accepted [-]
 
@@ -142,7 +149,10 @@ def _params(par):
                   par[Par.R_GATE], par[Par.SLIP_GATE], par[Par.ACC_GATE], par[Par.SLIP_SCALE],
                   par[Par.BRAKE_ON], par[Par.AX_BRAKE], par[Par.TAU_RADIUS],
                   par[Par.TAU_WHEEL_ACC], par[Par.V0_SD], par[Par.B0_SD], par[Par.UP_GATE],
-                  par[Par.V_WHEEL_MAX], par[Par.A_WHEEL_MAX], par[Par.COMPENSATE_ATTITUDE])
+                  par[Par.V_WHEEL_MAX], par[Par.A_WHEEL_MAX], par[Par.COMPENSATE_ATTITUDE],
+                  par[Par.ABS_WHEELS], par[Par.Q_K], par[Par.K0_SD], par[Par.SLIP0],
+                  par[Par.STIFF_BRAKE], par[Par.SD_SLIP0], par[Par.SD_SLIP_MU], par[Par.MU_GATE],
+                  par[Par.R_BRAKE], par[Par.INNOV_GATE], par[Par.V_ABS_MIN])
 
 
 @formula
@@ -150,7 +160,8 @@ def _geometry(geo):
     """The packed geometry as :data:`Geometry`."""
     d = Geo.DRIVEN
     return Geometry(geo[Geo.R_NOM], _get4(geo, Geo.Y),
-                    (geo[d] > 0.5, geo[d + 1] > 0.5, geo[d + 2] > 0.5, geo[d + 3] > 0.5))
+                    (geo[d] > 0.5, geo[d + 1] > 0.5, geo[d + 2] > 0.5, geo[d + 3] > 0.5),
+                    geo[Geo.M], geo[Geo.LF], geo[Geo.LR], geo[Geo.H], geo[Geo.JW])
 
 
 @formula
@@ -162,7 +173,7 @@ def _load(st):
                st[State.STARTED] > 0.5, _get4(st, State.SCALE), _get4(st, State.WACC),
                st[State.AX_LP], st[State.T_LP], _get4(st, State.OM_PREV),
                _flags4(_get4(st, State.OM_PREV_OK)), st[State.AX_PREV],
-               st[State.AX_PREV_OK] > 0.5)
+               st[State.AX_PREV_OK] > 0.5, st[State.KMODE] > 0.5)
     h = Held(st[State.AX], st[State.YAW], st[State.STEER], _get4(st, State.OMEGA),
              _get4(st, State.BRAKE), _get4(st, State.DRIVE), _get4(st, State.OM_SINCE))
     return f, h
@@ -183,6 +194,7 @@ def _store(st, f, h):
     _set4(st, State.OM_PREV_OK, _floats4(f.om_prev_ok))
     st[State.AX_PREV] = f.ax_prev
     st[State.AX_PREV_OK] = 1.0 if f.ax_prev_ok else 0.0
+    st[State.KMODE] = 1.0 if f.kmode else 0.0
     st[State.AX], st[State.YAW], st[State.STEER] = h.ax, h.yaw, h.steer
     _set4(st, State.OMEGA, h.omega)
     _set4(st, State.BRAKE, h.brake)
@@ -269,7 +281,7 @@ def _initialise(f, p, om, ok, vi, nok, a_meas, ax_ok):
     x = (max(vsum / nok, 0.0), 0.0, 0.0)
     P = (p.v0_sd * p.v0_sd, 0.0, 0.0, p.b0_sd * p.b0_sd, 0.0, D0_SD * D0_SD)
     return Filter(x, P, True, f.scale, (a_meas, a_meas, a_meas, a_meas), a_meas, 0.0, om, ok,
-                  a_meas, ax_ok)
+                  a_meas, ax_ok, False)
 
 
 @formula
@@ -296,30 +308,6 @@ def _wheel_accelerations(f, om, ok, dt, tau_w, r_nom):
     a3, o3, k3 = _wheel_acceleration(om[3], ok[3], f.om_prev[3], f.om_prev_ok[3], f.wacc[3],
                                      f.scale[3], aw, dt, r_nom)
     return (a0, a1, a2, a3), (o0, o1, o2, o3), (k0, k1, k2, k3)
-
-
-@formula
-def _predict(x, P, u, dt, has_ax, p):
-    """x = F x + B u, P = F P F^T + Q, with P = (p00, p01, p02, p11, p12, p22).
-
-    With ax: F = [[1, -dt, 0], [0, 1, 0], [0, 0, 1]], B u = [u dt, 0, 0] with u the ax
-    integrated over the step, Q = diag(q_v, q_b, q_d) dt. Without: x = [v, a, d],
-    F = [[1, dt, 0], [0, 1, 0], [0, 0, 1]], Q = diag(0, q_a, q_d) dt."""
-    v, b, d = x
-    p00, p01, p02, p11, p12, p22 = P
-    if has_ax:
-        v = v + (u - b) * dt
-        n00 = p00 - 2.0 * dt * p01 + dt * dt * p11 + p.q_v * dt
-        n01 = p01 - dt * p11
-        n11 = p11 + p.q_b * dt
-        p02 = p02 - dt * p12
-    else:
-        v = v + b * dt
-        n00 = p00 + 2.0 * dt * p01 + dt * dt * p11
-        n01 = p01 + dt * p11
-        n11 = p11 + p.q_a * dt
-        p02 = p02 + dt * p12
-    return (v, b, d), (n00, n01, p02, n11, p12, p22 + p.q_d * dt)
 
 
 @formula
@@ -418,48 +406,9 @@ def _measurement_variance(z, v, n_used, sel, wacc, has_ax, acc_est, p):
 
 
 @formula
-def _update_scalar(x, P, h0, h2, y, R):
-    """Kalman update of x = [x0, x1, x2] by one scalar measurement with H = [h0, 0, h2]:
-    S = H P H^T + R, x += P H^T y / S, P -= P H^T H P / S."""
-    x0, x1, x2 = x
-    p00, p01, p02, p11, p12, p22 = P
-    g0 = p00 * h0 + p02 * h2            # P H^T
-    g1 = p01 * h0 + p12 * h2
-    g2 = p02 * h0 + p22 * h2
-    S = h0 * g0 + h2 * g2 + R
-    f = y / S
-    return ((x0 + g0 * f, x1 + g1 * f, x2 + g2 * f),
-            (p00 - g0 * g0 / S, p01 - g0 * g1 / S, p02 - g0 * g2 / S, p11 - g1 * g1 / S,
-             p12 - g1 * g2 / S, p22 - g2 * g2 / S))
-
-
-@formula
-def _update(x, P, z, R, nok, frozen_bias, steady_drive, z_d, R_d):
-    """(x, P) after the wheel measurement z (H = [1, 0, 0]).
-
-    No wheel: predict only. Frozen bias (braking with ax, or below V_GATE): the suboptimal gain
-    K = [p00/S, 0, 0] with the Joseph-form P (a slipping wheel must not be explained as
-    accelerometer bias). Steady driving: two scalar updates of [v, b, d], z (H = [1, 0, 0]), then
-    the driven wheels' mean z_d = v (1 + d) linearised at d (H = [1 + d, 0, v], variance R_d).
-    Otherwise the standard update of [v, b]."""
-    v, b, d = x
-    p00, p01, p02, p11, p12, p22 = P
-    S = p00 + R
-    K0 = p00 / S
-    y = z - v
-    if nok == 0:
-        return x, P
-    if frozen_bias:
-        return ((v + K0 * y, b, d),
-                ((1.0 - K0) * (1.0 - K0) * p00 + K0 * K0 * R, (1.0 - K0) * p01, p02, p11, p12,
-                 p22))
-    if steady_drive:
-        x, P = _update_scalar(x, P, 1.0, 0.0, y, R)
-        v, b, d = x
-        return _update_scalar(x, P, 1.0 + d, v, z_d - v * (1.0 + d), R_d)
-    K1 = p01 / S
-    return ((v + K0 * y, b + K1 * y, d),
-            ((1.0 - K0) * p00, (1.0 - K0) * p01, p02, p11 - K1 * p01, p12, p22))
+def _net_torques(tb, tdr):
+    """Brake minus drive torque per wheel [N m] (what the road must supply besides J domega)."""
+    return (tb[0] - tdr[0], tb[1] - tdr[1], tb[2] - tdr[2], tb[3] - tdr[3])
 
 
 @formula
@@ -522,7 +471,7 @@ def _step(f, h, ax, yaw, steer, omega, brake, drive, has_ax, dt, p, g):
     wacc, om_prev, om_prev_ok = _wheel_accelerations(f, om, ok, dt, p.tau_wheel_acc, g.r_nom)
     # ax over the step: the trapezoid, or ax_k alone when either end is missing or after a gap
     u = 0.5 * (f.ax_prev + a_meas) if (ax_ok and f.ax_prev_ok) else a_meas
-    x, P = _predict(f.x, f.P, u, dt, has_ax, p)
+    x, P = _predict(f.x, f.P, u, dt, has_ax, f.kmode, p)
     acc_est = (a_meas - x[1]) if has_ax else x[1]
     ax_lp = f.ax_lp + dt / (TAU_AX + dt) * (acc_est - f.ax_lp)
     braking, driving = _mode(has_ax, acc_est, h.brake, h.drive, g, p)
@@ -534,15 +483,27 @@ def _step(f, h, ax, yaw, steer, omega, brake, drive, has_ax, dt, p, g):
     t_lp = f.t_lp + dt / (TAU_TORQUE + dt) * (t_drv - f.t_lp)
     steady_drive = (has_ax and driving and not braking and x[0] > V_GATE and n_d > 0.0
                     and abs(t_drv - t_lp) <= 0.05 * abs(t_lp) + 5.0)
-    if not steady_drive:
+    # the ABS mode (abs_wheels): while braking the third state is the ax scale error k
+    kmode = has_ax and braking and p.abs_wheels > 0.5
+    if kmode and not f.kmode:       # braking begins: k starts at 0 with its prior sd
+        x = (x[0], x[1], 0.0)
+        P = (P[0], P[1], 0.0, P[3], 0.0, p.k0_sd * p.k0_sd)
+    elif f.kmode and not kmode:     # braking ends: the third state is d again (forgotten)
+        x = (x[0], x[1], 0.0)
+    if not steady_drive and not kmode:
         P = (P[0], P[1], 0.0, P[3], 0.0, D0_SD * D0_SD)
+    if kmode and x[0] > V_GATE:     # the least-slipping braked wheel above v_abs_min, or none
+        z, R, sel = brake_measurement(vi, ok, wacc, _net_torques(h.brake, h.drive), f.scale,
+                                      x[0], acc_est, g, p)
+        if sel < 0 or x[0] < p.v_abs_min or (z - x[0]) ** 2 > p.innov_gate ** 2 * (P[0] + R):
+            R = p.r_gate
     R_d = p.r_meas / n_d if steady_drive else 0.0
     frozen_bias = has_ax and (braking or x[0] < V_GATE)
     x, P = _update(x, P, z, R, nok, frozen_bias, steady_drive, z_d, R_d)
     straight = valid and abs(ax_lp) < 0.1 and abs(r) < 0.02 and x[0] > 5.0
     scale = _calibrate_radii(f.scale, om, h.brake, h.drive, straight, dt, p.tau_radius)
     f = Filter(x, P, True, scale, wacc, ax_lp, t_lp, om_prev, om_prev_ok,
-               a_meas if has_ax else f.ax_prev, ax_ok if has_ax else f.ax_prev_ok)
+               a_meas if has_ax else f.ax_prev, ax_ok if has_ax else f.ax_prev_ok, kmode)
     return f, h, _outputs(x[0], P[0], om, scale, r, c, g, valid, qual)
 
 

@@ -128,6 +128,17 @@ class SpeedConfig:
     v_wheel_max: float = 100.0
     a_wheel_max: float = 1000.0
     compensate_attitude: bool = False
+    abs_wheels: bool = False
+    q_k: float = 0.0
+    k0_sd: float = 0.006
+    slip0: float = 0.01
+    stiff_brake: float = 15.0
+    sd_slip0: float = 0.004
+    sd_slip_mu: float = 0.04
+    mu_gate: float = 0.3
+    r_brake: float = 0.0025
+    innov_gate: float = 4.0
+    v_abs_min: float = 7.0
 
     def packed(self) -> np.ndarray:
         """The parameters as the kernel takes them.
@@ -288,6 +299,8 @@ def _geometry(vp: VehicleParams) -> np.ndarray:
     geo[_GEO.DRIVEN:_GEO.DRIVEN + 4] = {"fwd": (1, 1, 0, 0), "rwd": (0, 0, 1, 1),
                                         "awd": (1, 1, 1, 1)}[vp.drive]
     geo[_GEO.K_PITCH] = float(getattr(vp, "pitch_gradient", 0.0))
+    geo[_GEO.M], geo[_GEO.LF], geo[_GEO.LR], geo[_GEO.H], geo[_GEO.JW] = (
+        vp.m, vp.lf, vp.lr, vp.h, vp.jw)
     return geo
 
 
