@@ -40,7 +40,7 @@ from contactpatch._jit import formula, kernel
 from contactpatch.conventions import V_MIN_SLIP
 from contactpatch.estimators._conditioning import pitch_inverse
 from contactpatch.estimators._layout import layout
-from contactpatch.estimators._speed_brake import brake_measurement
+from contactpatch.estimators._speed_brake import brake_measurement, slip_corrected
 from contactpatch.estimators._speed_kf import _predict, _update
 from contactpatch.estimators._plausibility import (  # noqa: F401 - the codes, re-exported
     ACC_MAX,
@@ -59,7 +59,9 @@ PAR_FIELDS = ("q_v", "q_b", "q_a", "q_d", "r_meas", "r_gate", "slip_gate", "acc_
               "slip_scale", "brake_on", "ax_brake", "tau_radius", "tau_wheel_acc", "v0_sd",
               "b0_sd", "up_gate", "v_wheel_max", "a_wheel_max", "compensate_attitude",
               "abs_wheels", "q_k", "k0_sd", "slip0", "stiff_brake", "sd_slip0", "sd_slip_mu",
-              "mu_gate", "r_brake", "innov_gate", "v_abs_min")
+              "mu_gate", "r_brake", "innov_gate", "v_abs_min",
+              "mu_frac", "acc_abs_min",
+              "c_slip", "ax_delay")
 """The filter's tuning parameters (the fields of SpeedConfig, units there)."""
 
 Par = layout("Par", *(name.upper() for name in PAR_FIELDS))
@@ -67,13 +69,16 @@ Par = layout("Par", *(name.upper() for name in PAR_FIELDS))
 Params = namedtuple("Params", PAR_FIELDS)
 """The tuning parameters inside the kernel (floats)."""
 
-Geo = layout("Geo", "R_NOM", ("Y", 4), ("DRIVEN", 4), "K_PITCH", "M", "LF", "LR", "H", "JW")
+Geo = layout("Geo", "R_NOM", ("Y", 4), ("DRIVEN", 4), "K_PITCH", "M", "LF", "LR", "H", "JW",
+             "F_ROLL")
 """Slots of the packed vehicle geometry: nominal radius [m], wheel y [m] (left positive),
 driven (1/0); wheel order FL FR RL RR; the believed pitch gradient [rad/(m/s^2)]; mass [kg],
-CoG to front and rear axle [m], CoG height [m], wheel inertia [kg m^2]."""
-Geometry = namedtuple("Geometry", ["r_nom", "y", "driven", "m", "lf", "lr", "h", "jw"])
+CoG to front and rear axle [m], CoG height [m], wheel inertia [kg m^2], rolling resistance
+coefficient [-]."""
+Geometry = namedtuple("Geometry", ["r_nom", "y", "driven", "m", "lf", "lr", "h", "jw",
+                                   "f_roll"])
 """The vehicle geometry inside the kernel: r_nom [m], y (4 floats) [m], driven (4 bools),
-m [kg], lf, lr, h [m], jw [kg m^2]."""
+m [kg], lf, lr, h [m], jw [kg m^2], f_roll [-]."""
 
 _FILTER = (("x", 3),            # x = [v [m/s], b [m/s^2] (a without ax), d [-]]
            ("P", 6),            # covariance of x, upper triangle p00 p01 p02 p11 p12 p22
@@ -152,7 +157,9 @@ def _params(par):
                   par[Par.V_WHEEL_MAX], par[Par.A_WHEEL_MAX], par[Par.COMPENSATE_ATTITUDE],
                   par[Par.ABS_WHEELS], par[Par.Q_K], par[Par.K0_SD], par[Par.SLIP0],
                   par[Par.STIFF_BRAKE], par[Par.SD_SLIP0], par[Par.SD_SLIP_MU], par[Par.MU_GATE],
-                  par[Par.R_BRAKE], par[Par.INNOV_GATE], par[Par.V_ABS_MIN])
+                  par[Par.R_BRAKE], par[Par.INNOV_GATE], par[Par.V_ABS_MIN],
+                  par[Par.MU_FRAC], par[Par.ACC_ABS_MIN],
+                  par[Par.C_SLIP], par[Par.AX_DELAY])
 
 
 @formula
@@ -161,7 +168,8 @@ def _geometry(geo):
     d = Geo.DRIVEN
     return Geometry(geo[Geo.R_NOM], _get4(geo, Geo.Y),
                     (geo[d] > 0.5, geo[d + 1] > 0.5, geo[d + 2] > 0.5, geo[d + 3] > 0.5),
-                    geo[Geo.M], geo[Geo.LF], geo[Geo.LR], geo[Geo.H], geo[Geo.JW])
+                    geo[Geo.M], geo[Geo.LF], geo[Geo.LR], geo[Geo.H], geo[Geo.JW],
+                    geo[Geo.F_ROLL])
 
 
 @formula
@@ -311,11 +319,15 @@ def _wheel_accelerations(f, om, ok, dt, tau_w, r_nom):
 
 
 @formula
-def _mode(has_ax, acc_est, tb, tdr, g, p):
+def _mode(has_ax, acc_est, wacc, tb, tdr, g, p):
     """(braking, driving) from the torques, and from ax when there is one (without ax the
     filter's own acceleration must not decide "braking": once v_hat drifted high it would keep
-    choosing and distrusting the wheels)."""
+    choosing and distrusting the wheels). In the ABS mode (``abs_wheels``) ax alone says
+    "braking" only when the wheels' mean acceleration agrees: a bias learnt wrong would
+    otherwise gate the wheels out and never be corrected."""
     braking = has_ax and acc_est < -p.ax_brake
+    if braking and p.abs_wheels > 0.5:
+        braking = 0.25 * (wacc[0] + wacc[1] + wacc[2] + wacc[3]) < -p.ax_brake
     driving = False
     for i in range(4):
         if tb[i] > p.brake_on:
@@ -471,10 +483,14 @@ def _step(f, h, ax, yaw, steer, omega, brake, drive, has_ax, dt, p, g):
     wacc, om_prev, om_prev_ok = _wheel_accelerations(f, om, ok, dt, p.tau_wheel_acc, g.r_nom)
     # ax over the step: the trapezoid, or ax_k alone when either end is missing or after a gap
     u = 0.5 * (f.ax_prev + a_meas) if (ax_ok and f.ax_prev_ok) else a_meas
+    if ax_ok and f.ax_prev_ok and p.ax_delay > 0.0:    # the accelerometer's filter delay
+        u = u + p.ax_delay * (a_meas - f.ax_prev) / dt
     x, P = _predict(f.x, f.P, u, dt, has_ax, f.kmode, p)
     acc_est = (a_meas - x[1]) if has_ax else x[1]
     ax_lp = f.ax_lp + dt / (TAU_AX + dt) * (acc_est - f.ax_lp)
-    braking, driving = _mode(has_ax, acc_est, h.brake, h.drive, g, p)
+    braking, driving = _mode(has_ax, acc_est, wacc, h.brake, h.drive, g, p)
+    if p.abs_wheels > 0.5 and not braking:      # each wheel over (1 + its predicted slip)
+        vi = slip_corrected(vi, _net_torques(h.drive, h.brake), acc_est, f.scale, g, p)
     z, n_used, sel, z_d, n_d = _select(braking, driving, ok, vi, nok, g)
     R = _measurement_variance(z, x[0], n_used, sel, wacc, has_ax, acc_est, p)
     # steady driving: the drive torque within 5 % + 5 N m of its low-pass; otherwise the
@@ -495,7 +511,7 @@ def _step(f, h, ax, yaw, steer, omega, brake, drive, has_ax, dt, p, g):
     if kmode and x[0] > V_GATE:     # the least-slipping braked wheel above v_abs_min, or none
         z, R, sel = brake_measurement(vi, ok, wacc, _net_torques(h.brake, h.drive), f.scale,
                                       x[0], acc_est, g, p)
-        if sel < 0 or x[0] < p.v_abs_min or (z - x[0]) ** 2 > p.innov_gate ** 2 * (P[0] + R):
+        if sel < 0 or x[0] < p.v_abs_min or -acc_est < p.acc_abs_min or (z - x[0]) ** 2 > p.innov_gate ** 2 * (P[0] + R):
             R = p.r_gate
     R_d = p.r_meas / n_d if steady_drive else 0.0
     frozen_bias = has_ax and (braking or x[0] < V_GATE)

@@ -139,6 +139,10 @@ class SpeedConfig:
     r_brake: float = 0.0025
     innov_gate: float = 4.0
     v_abs_min: float = 7.0
+    mu_frac: float = 0.35
+    acc_abs_min: float = 4.0
+    c_slip: float = 20.0
+    ax_delay: float = 0.0
 
     def packed(self) -> np.ndarray:
         """The parameters as the kernel takes them.
@@ -301,6 +305,7 @@ def _geometry(vp: VehicleParams) -> np.ndarray:
     geo[_GEO.K_PITCH] = float(getattr(vp, "pitch_gradient", 0.0))
     geo[_GEO.M], geo[_GEO.LF], geo[_GEO.LR], geo[_GEO.H], geo[_GEO.JW] = (
         vp.m, vp.lf, vp.lr, vp.h, vp.jw)
+    geo[_GEO.F_ROLL] = vp.f_roll
     return geo
 
 
