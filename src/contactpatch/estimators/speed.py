@@ -51,7 +51,7 @@ from contactpatch.vehicle.params import VehicleParams, load_vehicle
 _OUT, _STATE, _GEO = plain(Out), plain(State), plain(Geo)
 
 __all__ = ["SpeedConfig", "SpeedEstimator", "SpeedResult", "SpeedSample", "SpeedState",
-           "estimate_speed", "production_log"]
+           "config_for_log", "estimate_speed", "production_log", "wheel_acceleration_limit"]
 
 
 @dataclass(frozen=True)
@@ -107,6 +107,44 @@ class SpeedConfig:
         `paper` log has no gravity in ax); the runner switches it on for production logs.
         The ax offset needs no switch: the bias state b is it, learnt against the wheel speeds
         (frozen while braking).
+    abs_wheels : bool
+        The ABS mode (docs/speed_abs.md; off by default, on in :func:`config_for_log` for a
+        production log): while braking the third state is the accelerometer's scale error k
+        (``v' = (1 + k) ax - b``), the least-slipping braked wheel is a measurement whose
+        variance grows with the friction it uses; outside braking every wheel is divided by
+        (1 + the slip its torques ask for); ax alone says "braking" only with the wheels.
+    q_k : float [1/s]
+        PSD of the drift of k.
+    k0_sd : float [-]
+        Prior sd of k at the start of each braking.
+    slip0 : float [-]
+        Slip of a braked wheel that uses no friction (the dynamic offset of a wheel spinning
+        up, measured on the bench: 0.5-1 %).
+    stiff_brake : float [-]
+        Pre-peak slope mu/lambda of a braked wheel used to predict its slip.
+    sd_slip0, sd_slip_mu : float [-]
+        sd of the predicted slip: ``sd_slip0 + sd_slip_mu mu``.
+    mu_gate : float [-]
+        A braked wheel using this much friction or more is not a measurement.
+    mu_frac : float [-]
+        ... nor one using more than ``mu_frac`` times what the car uses, |a|/g.
+    r_brake : float [(m/s)^2]
+        Variance floor of the braked-wheel measurement.
+    innov_gate : float [-]
+        A braked-wheel measurement further than this many sd of its innovation is refused.
+    v_abs_min : float [m/s]
+        Below this speed no braked wheel is a measurement (a 48-tooth ring gives one edge or
+        none per 5 ms task there, and the ABS cycles swing the wheels by 10 % of v).
+    acc_abs_min : float [m/s^2]
+        Below this deceleration no braked wheel is a measurement (on snow and ice every
+        braked wheel slips by an unknown 1-3 %).
+    c_slip : float [-]
+        Slip stiffness (Fx/Fz)/kappa of the tyres outside braking (the shipped .tir files on
+        the bench: 19-22 in cruise).
+    ax_delay : float [s]
+        Delay of the accelerometer's own filter, compensated in the prediction
+        (``u + ax_delay dax/dt``); a 2nd-order Butterworth of corner f_c delays a ramp by
+        sqrt(2)/(2 pi f_c), 4.5 ms at 50 Hz.
     """
 
     q_v: float = 2.5e-4
@@ -130,7 +168,7 @@ class SpeedConfig:
     compensate_attitude: bool = False
     abs_wheels: bool = False
     q_k: float = 0.0
-    k0_sd: float = 0.006
+    k0_sd: float = 0.003
     slip0: float = 0.01
     stiff_brake: float = 15.0
     sd_slip0: float = 0.004
@@ -139,7 +177,7 @@ class SpeedConfig:
     r_brake: float = 0.0025
     innov_gate: float = 4.0
     v_abs_min: float = 7.0
-    mu_frac: float = 0.35
+    mu_frac: float = 1.0
     acc_abs_min: float = 4.0
     c_slip: float = 20.0
     ax_delay: float = 0.0
@@ -154,6 +192,78 @@ class SpeedConfig:
             (generated from the same ``PAR_FIELDS``).
         """
         return np.array([getattr(self, name) for name in _k.PAR_FIELDS], dtype=float)
+
+
+P_BRAKE_MAX = 200.0e5
+"""Largest wheel-cylinder pressure [Pa] of an ESC unit (200 bar; hydraulic units are rated
+for 160-250 bar: Reif (ed.), Brakes, Brake Control and Driver Assistance Systems, 2014)."""
+MU_MAX = 1.3
+"""Largest tyre-road friction a wheel can use [-] (dry asphalt peaks at 1.0-1.2)."""
+
+
+def wheel_acceleration_limit(vehicle: VehicleParams) -> float:
+    """Largest circumferential acceleration |domega/dt| R a wheel of ``vehicle`` can have.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        The believed vehicle (radius, wheel inertia, loads, brake gains).
+
+    Returns
+    -------
+    float [m/s^2]
+        ``R (T_b,max + MU_MAX R Fz_max) / J``: the full brake torque (``P_BRAKE_MAX`` times
+        the larger torque per pressure) and the largest road force (the front axle's load at
+        a ``MU_MAX`` g stop) acting together, a bound neither a locking nor a spinning-up
+        wheel can exceed (sedan 1406, suv 1617 m/s^2).
+    """
+    t_brake = P_BRAKE_MAX * max(vehicle.brake_torque_per_pa_front,
+                                vehicle.brake_torque_per_pa_rear)
+    wb = vehicle.lf + vehicle.lr
+    fz_max = vehicle.m * 9.81 * (vehicle.lr + vehicle.h * MU_MAX) / (2.0 * wb)
+    return vehicle.rw * (t_brake + MU_MAX * vehicle.rw * fz_max) / vehicle.jw
+
+
+def imu_delay(meta) -> float:
+    """The accelerometer filter's delay [s] of a production log: sqrt(2)/(2 pi f_c) with f_c
+    the profile's ``imu.bandwidth_hz`` in ``meta["sensor_profile"]`` (50 Hz when absent)."""
+    prof = meta.get("sensor_profile") if isinstance(meta, dict) else None
+    bw = 50.0
+    if isinstance(prof, dict) and isinstance(prof.get("imu"), dict):
+        bw = float(prof["imu"].get("bandwidth_hz", bw))
+    return float(np.sqrt(2.0) / (2.0 * np.pi * bw))
+
+
+def config_for_log(meta, vehicle: VehicleParams | None = None,
+                   compensate: bool | None = None) -> SpeedConfig:
+    """The tuning for a log: the ABS mode for production sensors, the defaults otherwise.
+
+    Parameters
+    ----------
+    meta : dict or None
+        Log metadata (:func:`production_log` decides).
+    vehicle : VehicleParams, optional
+        The believed vehicle (for the wheel-acceleration limit); default sedan.
+    compensate : bool, optional
+        Force the production tuning on (True) or off (False); None: the metadata decides.
+
+    Returns
+    -------
+    SpeedConfig
+        Production: ``compensate_attitude``, ``abs_wheels``, ``r_meas`` = 0.01 (m/s)^2 (the
+        toothed-wheel chain: the 100 ms mean of one wheel errs by 0.06-0.15 %, i.e. ~0.017
+        m/s at 50-100 km/h, a white-equivalent 0.006 (m/s)^2 at 200 Hz, plus margin for its
+        slow aliased wander), ``q_v`` = 1e-4 (m/s^2)^2 s, ``b0_sd`` = 0.6 m/s^2 (the
+        60 mg offset), ``ax_delay`` from the profile's IMU bandwidth and ``a_wheel_max`` from
+        :func:`wheel_acceleration_limit`. Otherwise ``SpeedConfig()``.
+    """
+    on = production_log(meta) if compensate is None else bool(compensate)
+    if not on:
+        return SpeedConfig()
+    vehicle = load_vehicle() if vehicle is None else vehicle
+    return SpeedConfig(compensate_attitude=True, abs_wheels=True, r_meas=0.01, q_v=1.0e-4,
+                       b0_sd=0.6, ax_delay=imu_delay(meta),
+                       a_wheel_max=wheel_acceleration_limit(vehicle))
 
 
 @dataclass(frozen=True, repr=False)

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import pandas as pd
 
-from contactpatch.estimators.speed import SpeedConfig, estimate_speed
+from contactpatch.estimators.speed import config_for_log, estimate_speed
 from contactpatch.runner import compensations_on
 
 if TYPE_CHECKING:
@@ -25,8 +25,9 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
         The log: ``t``, the wheel speeds and, where present, ax, yaw rate, steer, torques.
     meta : dict
         Its metadata: on a production-profile log (``noise`` "production" or
-        "profile:NAME") the pitch compensation of ax is on (``compensate_attitude``,
-        docs/sensors.md), else off.
+        "profile:NAME") the production tuning of
+        :func:`~contactpatch.estimators.speed.config_for_log` (the pitch compensation of ax
+        and the ABS mode, docs/speed_abs.md), else the defaults.
     options : EstimateOptions
         Its ``vehicle`` is the vehicle the filter believes.
 
@@ -38,7 +39,7 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
         its ``attrs["quality"]`` lists, per wheel-speed channel with a rejected sample, the
         counts by reason (what ``estimate`` prints on stderr).
     """
-    config = SpeedConfig(compensate_attitude=compensations_on(meta, options))
+    config = config_for_log(meta, options.vehicle, compensations_on(meta, options))
     est = estimate_speed(df, options.vehicle, config).to_frame()
     notes = quality_notes(est)
     if notes:
