@@ -61,7 +61,7 @@ PAR_FIELDS = ("q_v", "q_b", "q_a", "q_d", "r_meas", "r_gate", "slip_gate", "acc_
               "abs_wheels", "q_k", "k0_sd", "slip0", "stiff_brake", "sd_slip0", "sd_slip_mu",
               "mu_gate", "r_brake", "innov_gate", "v_abs_min",
               "mu_frac", "acc_abs_min",
-              "c_slip", "ax_delay")
+              "c_slip", "ax_delay", "r_low")
 """The filter's tuning parameters (the fields of SpeedConfig, units there)."""
 
 Par = layout("Par", *(name.upper() for name in PAR_FIELDS))
@@ -159,7 +159,7 @@ def _params(par):
                   par[Par.STIFF_BRAKE], par[Par.SD_SLIP0], par[Par.SD_SLIP_MU], par[Par.MU_GATE],
                   par[Par.R_BRAKE], par[Par.INNOV_GATE], par[Par.V_ABS_MIN],
                   par[Par.MU_FRAC], par[Par.ACC_ABS_MIN],
-                  par[Par.C_SLIP], par[Par.AX_DELAY])
+                  par[Par.C_SLIP], par[Par.AX_DELAY], par[Par.R_LOW])
 
 
 @formula
@@ -511,8 +511,11 @@ def _step(f, h, ax, yaw, steer, omega, brake, drive, has_ax, dt, p, g):
     if kmode and x[0] > V_GATE:     # the least-slipping braked wheel above v_abs_min, or none
         z, R, sel = brake_measurement(vi, ok, wacc, _net_torques(h.brake, h.drive), f.scale,
                                       x[0], acc_est, g, p)
-        if sel < 0 or x[0] < p.v_abs_min or -acc_est < p.acc_abs_min or (z - x[0]) ** 2 > p.innov_gate ** 2 * (P[0] + R):
+        if (sel < 0 or x[0] < p.v_abs_min or -acc_est < p.acc_abs_min
+                or (z - x[0]) ** 2 > p.innov_gate ** 2 * (P[0] + R)):
             R = p.r_gate
+    elif kmode:                     # crawling under ABS: the wheels swing by +-0.5 m/s
+        R = max(R, p.r_low)
     R_d = p.r_meas / n_d if steady_drive else 0.0
     frozen_bias = has_ax and (braking or x[0] < V_GATE)
     x, P = _update(x, P, z, R, nok, frozen_bias, steady_drive, z_d, R_d)

@@ -51,7 +51,8 @@ from contactpatch.vehicle.params import VehicleParams, load_vehicle
 _OUT, _STATE, _GEO = plain(Out), plain(State), plain(Geo)
 
 __all__ = ["SpeedConfig", "SpeedEstimator", "SpeedResult", "SpeedSample", "SpeedState",
-           "config_for_log", "estimate_speed", "production_log", "wheel_acceleration_limit"]
+           "config_for_log", "estimate_speed", "imu_delay", "imu_scale_sd", "production_log",
+           "wheel_acceleration_limit"]
 
 
 @dataclass(frozen=True)
@@ -145,6 +146,9 @@ class SpeedConfig:
         Delay of the accelerometer's own filter, compensated in the prediction
         (``u + ax_delay dax/dt``); a 2nd-order Butterworth of corner f_c delays a ramp by
         sqrt(2)/(2 pi f_c), 4.5 ms at 50 Hz.
+    r_low : float [(m/s)^2]
+        Variance of the fastest braked wheel below 3 m/s in the ABS mode (there the wheels
+        are the reference that brings v_hat to rest, but under ABS they swing by +-0.5 m/s).
     """
 
     q_v: float = 2.5e-4
@@ -181,6 +185,7 @@ class SpeedConfig:
     acc_abs_min: float = 4.0
     c_slip: float = 20.0
     ax_delay: float = 0.0
+    r_low: float = 0.09
 
     def packed(self) -> np.ndarray:
         """The parameters as the kernel takes them.
@@ -224,14 +229,23 @@ def wheel_acceleration_limit(vehicle: VehicleParams) -> float:
     return vehicle.rw * (t_brake + MU_MAX * vehicle.rw * fz_max) / vehicle.jw
 
 
+def _imu_value(meta, key: str, default: float) -> float:
+    prof = meta.get("sensor_profile") if isinstance(meta, dict) else None
+    if isinstance(prof, dict) and isinstance(prof.get("imu"), dict):
+        return float(prof["imu"].get(key, default))
+    return default
+
+
 def imu_delay(meta) -> float:
     """The accelerometer filter's delay [s] of a production log: sqrt(2)/(2 pi f_c) with f_c
     the profile's ``imu.bandwidth_hz`` in ``meta["sensor_profile"]`` (50 Hz when absent)."""
-    prof = meta.get("sensor_profile") if isinstance(meta, dict) else None
-    bw = 50.0
-    if isinstance(prof, dict) and isinstance(prof.get("imu"), dict):
-        bw = float(prof["imu"].get("bandwidth_hz", bw))
-    return float(np.sqrt(2.0) / (2.0 * np.pi * bw))
+    return float(np.sqrt(2.0) / (2.0 * np.pi * _imu_value(meta, "bandwidth_hz", 50.0)))
+
+
+def imu_scale_sd(meta) -> float:
+    """sd [-] of the accelerometer's scale error of a production log: the profile's
+    ``imu.scale_factor_pct`` is drawn uniform in +-x %, sd x/sqrt(3) (1 % when absent)."""
+    return float(_imu_value(meta, "scale_factor_pct", 1.0) / 100.0 / np.sqrt(3.0))
 
 
 def config_for_log(meta, vehicle: VehicleParams | None = None,
@@ -254,15 +268,16 @@ def config_for_log(meta, vehicle: VehicleParams | None = None,
         toothed-wheel chain: the 100 ms mean of one wheel errs by 0.06-0.15 %, i.e. ~0.017
         m/s at 50-100 km/h, a white-equivalent 0.006 (m/s)^2 at 200 Hz, plus margin for its
         slow aliased wander), ``q_v`` = 1e-4 (m/s^2)^2 s, ``b0_sd`` = 0.6 m/s^2 (the
-        60 mg offset), ``ax_delay`` from the profile's IMU bandwidth and ``a_wheel_max`` from
-        :func:`wheel_acceleration_limit`. Otherwise ``SpeedConfig()``.
+        60 mg offset), ``ax_delay`` from the profile's IMU bandwidth, ``k0_sd`` from its scale
+        error (:func:`imu_scale_sd`) and ``a_wheel_max`` from :func:`wheel_acceleration_limit`.
+        Otherwise ``SpeedConfig()``.
     """
     on = production_log(meta) if compensate is None else bool(compensate)
     if not on:
         return SpeedConfig()
     vehicle = load_vehicle() if vehicle is None else vehicle
     return SpeedConfig(compensate_attitude=True, abs_wheels=True, r_meas=0.01, q_v=1.0e-4,
-                       b0_sd=0.6, ax_delay=imu_delay(meta),
+                       b0_sd=0.6, ax_delay=imu_delay(meta), k0_sd=imu_scale_sd(meta),
                        a_wheel_max=wheel_acceleration_limit(vehicle))
 
 
