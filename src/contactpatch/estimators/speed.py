@@ -267,7 +267,8 @@ def config_for_log(meta, vehicle: VehicleParams | None = None,
         Production: ``compensate_attitude``, ``abs_wheels``, ``r_meas`` = 0.01 (m/s)^2 (the
         toothed-wheel chain: the 100 ms mean of one wheel errs by 0.06-0.15 %, i.e. ~0.017
         m/s at 50-100 km/h, a white-equivalent 0.006 (m/s)^2 at 200 Hz, plus margin for its
-        slow aliased wander), ``q_v`` = 1e-4 (m/s^2)^2 s, ``b0_sd`` = 0.6 m/s^2 (the
+        slow aliased wander), ``q_v`` = 3e-5 (m/s^2)^2 s (14 times the accelerometer's
+        white noise, 150 ug/sqrt(Hz), for what the model leaves out), ``b0_sd`` = 0.6 m/s^2 (the
         60 mg offset), ``ax_delay`` from the profile's IMU bandwidth, ``k0_sd`` from its scale
         error (:func:`imu_scale_sd`) and ``a_wheel_max`` from :func:`wheel_acceleration_limit`.
         Otherwise ``SpeedConfig()``.
@@ -276,7 +277,7 @@ def config_for_log(meta, vehicle: VehicleParams | None = None,
     if not on:
         return SpeedConfig()
     vehicle = load_vehicle() if vehicle is None else vehicle
-    return SpeedConfig(compensate_attitude=True, abs_wheels=True, r_meas=0.01, q_v=1.0e-4,
+    return SpeedConfig(compensate_attitude=True, abs_wheels=True, r_meas=0.01, q_v=3.0e-5,
                        b0_sd=0.6, ax_delay=imu_delay(meta), k0_sd=imu_scale_sd(meta),
                        a_wheel_max=wheel_acceleration_limit(vehicle))
 
