@@ -277,13 +277,12 @@ def study():
     return speed_abs, new, old
 
 
-@pytest.mark.slow
 def test_speed_under_abs_on_production_sensors_median_and_coverage(study):
     """The grid of studies/speed_abs.py (4 surfaces x 60/90/120 km/h x sedan/suv, threshold
-    ABS, production sensors), seeds 0-1 (48 cases). Measured: RMS median 0.42 % (before the
-    ABS mode: 0.98 %), pooled 95 % band coverage 97.6 % (before: 88.5 %). Bounds: median
-    <= 0.6 % (the 1 % target, with the margin of 8 seeds: median 0.56 %), at least 25 %
-    below the baseline's median, coverage within the 90-99 % target."""
+    ABS, production sensors), seeds 0-1 (48 cases, ~11 s). Measured: RMS median 0.45 %
+    (before the ABS mode: 0.94 %), worst 1.23 % (1.83 %), pooled 95 % band coverage 96.3 %
+    (93.6 %). Bounds: median <= 0.6 % (the 1 % target with margin; 8 seeds: 0.56 %), at least
+    25 % below the baseline's median, coverage within the 90-99 % target."""
     mod, new, old = study
     s, b = mod.summary(new), mod.summary(old)
     assert s["rms_median_pct"] <= 0.6, s
@@ -291,11 +290,12 @@ def test_speed_under_abs_on_production_sensors_median_and_coverage(study):
     assert 0.90 <= s["cover95_pooled"] <= 0.99, s
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="target RMS <= 1 % in every case is not met: worst "
-                   "2.85 % (suv, wet asphalt, 120 km/h, seed 3; 23 of 96 cases above 1 %, "
-                   "seeds 0-3); the accelerometer's scale error (+-1 %) integrated over the "
-                   "stop, which the braked wheels cannot observe under the threshold ABS")
+@pytest.mark.xfail(strict=True, reason="target RMS <= 1 % in every case is not met: seeds 0-1 "
+                   "worst 1.23 % (sedan, wet asphalt, 60 km/h, seed 0), 4 of 48 cases above "
+                   "1 %; seeds 0-7 worst 3.3 %, 69 of 192: the accelerometer's scale error "
+                   "(+-1 %) integrated over the stop, which the braked wheels cannot observe "
+                   "under the threshold ABS (docs/speed_abs.md)")
 def test_speed_under_abs_every_case_meets_the_one_percent_target(study):
+    """The target as stated, per case (strict xfail: turns red when it starts passing)."""
     mod, new, _ = study
     assert mod.summary(new)["rms_worst_pct"] <= mod.TARGET_RMS_PCT, mod.summary(new)

@@ -40,8 +40,6 @@ from contactpatch._jit import formula, kernel
 from contactpatch.conventions import V_MIN_SLIP
 from contactpatch.estimators._conditioning import pitch_inverse
 from contactpatch.estimators._layout import layout
-from contactpatch.estimators._speed_brake import brake_measurement, slip_corrected
-from contactpatch.estimators._speed_kf import _predict, _update
 from contactpatch.estimators._plausibility import (  # noqa: F401 - the codes, re-exported
     ACC_MAX,
     QUAL_GOOD,
@@ -54,6 +52,8 @@ from contactpatch.estimators._plausibility import (  # noqa: F401 - the codes, r
     _in_range,
     _plausible,
 )
+from contactpatch.estimators._speed_brake import brake_measurement, slip_corrected
+from contactpatch.estimators._speed_kf import _predict, _update
 
 PAR_FIELDS = ("q_v", "q_b", "q_a", "q_d", "r_meas", "r_gate", "slip_gate", "acc_gate",
               "slip_scale", "brake_on", "ax_brake", "tau_radius", "tau_wheel_acc", "v0_sd",

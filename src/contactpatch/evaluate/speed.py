@@ -4,6 +4,7 @@ For a table with ``est_vx`` and ``true_vx``: over the braking samples (any brake
 ``BRAKE_ON`` N m and ``true_vx > V_MIN``), the RMS and max of ``v_hat - v`` [m/s] and of the
 relative error [% of v]; and per wheel with ``est_kappa_<w>`` and ``true_kappa_<w>``, the RMS and
 max of the slip error [-]. The same over the ABS-active samples when the bench flags them.
+With ``est_vx_sd``, the share of the samples whose 95 % band ``v_hat +- 1.96 sd`` covers v.
 """
 
 from __future__ import annotations
@@ -73,7 +74,8 @@ def speed_errors(df: pd.DataFrame, mask: np.ndarray) -> dict:
     -------
     dict
         ``samples``; RMS and max of ``v_hat - v`` [m/s] and of the relative error [%]; per
-        wheel with slip columns, RMS and max of ``kappa_hat - kappa`` [-] (ISO-W).
+        wheel with slip columns, RMS and max of ``kappa_hat - kappa`` [-] (ISO-W); with
+        ``est_vx_sd``, ``in 95 % band [%]`` (share of samples with |v_hat - v| <= 1.96 sd).
     """
     v = df["true_vx"].to_numpy(float)[mask]
     e = df["est_vx"].to_numpy(float)[mask] - v
@@ -82,6 +84,9 @@ def speed_errors(df: pd.DataFrame, mask: np.ndarray) -> dict:
            "max |v error| [m/s]": float(np.max(np.abs(e))),
            "rms v error [%]": float(100 * np.sqrt(np.mean((e / v) ** 2))),
            "max |v error| [%]": float(100 * np.max(np.abs(e / v)))}
+    if "est_vx_sd" in df:
+        sd = df["est_vx_sd"].to_numpy(float)[mask]
+        row["in 95 % band [%]"] = float(100 * np.mean(np.abs(e) <= 1.96 * sd))
     for w in WHEELS:
         if f"est_kappa_{w}" in df and f"true_kappa_{w}" in df:
             ek = (df[f"est_kappa_{w}"].to_numpy(float) - df[f"true_kappa_{w}"].to_numpy(float))
@@ -123,4 +128,5 @@ def evaluate(df: pd.DataFrame, meta: dict) -> list[MetricTable]:
         data=pd.DataFrame(rows), kind="speed",
         notes=(f"braking: any brake torque > {BRAKE_ON:g} N m and true vx > {V_MIN:g} m/s; "
                "slip error: est_kappa - true_kappa (ISO-W, kinematic slip).",
-               "target: rms v error <= 1 % of speed during ABS braking with paper noise."))]
+               "target: rms v error <= 1 % of speed during ABS braking (paper and production "
+               "sensors); the 95 % band covers v in 90-99 % of the samples."))]
