@@ -301,9 +301,12 @@ KNOWN: dict[tuple[str, str], str] = {
 
 KNOWN_PRODUCTION: dict[tuple[str, str], str] = {
     # the same case on the production sensor profile (200 Hz), seed 1
-    ("dropout:ax", "speed"): "flagged at once, but the held ax leaves est_vx 0.53 m/s off (3 "
+    ("dropout:ax", "speed"): "flagged at once, but the held ax leaves est_vx 0.56 m/s off (5.5 "
     "bands of the compensated clean run) to the end of the stop (all wheels in ABS)",
-    ("stuck:ax", "speed"): "undetected; est_vx 0.52 m/s off (2.9 bands) to the end of the stop",
+    ("stuck:ax", "speed"): "undetected; est_vx 0.52 m/s off (5.2 bands) to the end of the stop",
+    ("offset:ax", "speed"): "undetected; the 0.1 m/s that 0.5 m/s^2 for 0.2 s integrates to "
+    "stays to the end of the stop (all wheels in ABS): 0.98 bands at worst, out of the band "
+    "(its 0.1 m/s floor: the ABS-mode clean estimate is within 0.03 m/s) until 1.52 s after",
     ("airgap:omega_fl", "forces"): "undetected, est_fx off by 3.8e3 N (1.1 bands), back at once",
     ("airgap-lost:omega_fl", "forces"): "undetected, est_fx off by 9.2e3 N (2.65 bands), back "
     "0.05 s after",
