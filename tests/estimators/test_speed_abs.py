@@ -25,9 +25,10 @@ G = 9.81
 
 
 def abs_config(**kw):
-    """The production tuning without the pitch inverse (a synthetic ax has no gravity)."""
+    """The production tuning without the pitch inverse (a synthetic ax has no gravity), with
+    the braked-wheel measurement on (``mu_gate`` 0.3; the production tuning has it off)."""
     base = sp.config_for_log({"noise": "production"}, SEDAN)
-    return dataclasses.replace(base, compensate_attitude=False, **kw)
+    return dataclasses.replace(base, **{"compensate_attitude": False, "mu_gate": 0.3, **kw})
 
 
 def fz_static(vp, acc=0.0):
@@ -190,7 +191,7 @@ def test_production_tuning_comes_from_the_log_and_the_vehicle():
     meta = {"noise": "production", "sensor_profile": {"imu": {"bandwidth_hz": 25.0,
                                                               "scale_factor_pct": 2.0}}}
     cfg = sp.config_for_log(meta, SEDAN)
-    assert cfg.abs_wheels and cfg.compensate_attitude
+    assert cfg.abs_wheels and cfg.compensate_attitude and cfg.mu_gate == 0.0
     assert cfg.ax_delay == pytest.approx(math.sqrt(2) / (2 * math.pi * 25.0))
     assert cfg.k0_sd == pytest.approx(0.02 / math.sqrt(3))
     fz = 1225.9 * 9.81 * (1.5088 + 0.5578 * 1.3) / (2 * (0.8839 + 1.5088))
@@ -279,9 +280,9 @@ def study():
 
 def test_speed_under_abs_on_production_sensors_median_and_coverage(study):
     """The grid of studies/speed_abs.py (4 surfaces x 60/90/120 km/h x sedan/suv, threshold
-    ABS, production sensors), seeds 0-1 (48 cases, ~11 s). Measured: RMS median 0.45 %
+    ABS, production sensors), seeds 0-1 (48 cases, ~11 s). Measured: RMS median 0.47 %
     (before the ABS mode: 0.94 %), worst 1.23 % (1.83 %), pooled 95 % band coverage 96.3 %
-    (93.6 %). Bounds: median <= 0.6 % (the 1 % target with margin; 8 seeds: 0.56 %), at least
+    (93.6 %). Bounds: median <= 0.6 % (the 1 % target with margin; 8 seeds: 0.57 %), at least
     25 % below the baseline's median, coverage within the 90-99 % target."""
     mod, new, old = study
     s, b = mod.summary(new), mod.summary(old)
@@ -292,7 +293,7 @@ def test_speed_under_abs_on_production_sensors_median_and_coverage(study):
 
 @pytest.mark.xfail(strict=True, reason="target RMS <= 1 % in every case is not met: seeds 0-1 "
                    "worst 1.23 % (sedan, wet asphalt, 60 km/h, seed 0), 4 of 48 cases above "
-                   "1 %; seeds 0-7 worst 3.3 %, 69 of 192: the accelerometer's scale error "
+                   "1 %; seeds 0-7 worst 3.22 %, 68 of 192: the accelerometer's scale error "
                    "(+-1 %) integrated over the stop, which the braked wheels cannot observe "
                    "under the threshold ABS (docs/speed_abs.md)")
 def test_speed_under_abs_every_case_meets_the_one_percent_target(study):

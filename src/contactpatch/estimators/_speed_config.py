@@ -89,7 +89,8 @@ class SpeedConfig:
     sd_slip0, sd_slip_mu : float [-]
         sd of the predicted slip: ``sd_slip0 + sd_slip_mu mu``.
     mu_gate : float [-]
-        A braked wheel using this much friction or more is not a measurement.
+        A braked wheel using this much friction or more is not a measurement (0: no braked
+        wheel is ever one).
     mu_frac : float [-]
         ... nor one using more than ``mu_frac`` times what the car uses, |a|/g.
     r_brake : float [(m/s)^2]
@@ -233,8 +234,10 @@ def config_for_log(meta, vehicle: VehicleParams | None = None,
         slow aliased wander), ``q_v`` = 3e-5 (m/s^2)^2 s (14 times the accelerometer's
         white noise, 150 ug/sqrt(Hz), for what the model leaves out), ``b0_sd`` = 0.6 m/s^2 (the
         60 mg offset), ``ax_delay`` from the profile's IMU bandwidth, ``k0_sd`` from its scale
-        error (:func:`imu_scale_sd`) and ``a_wheel_max`` from :func:`wheel_acceleration_limit`.
-        Otherwise ``SpeedConfig()``.
+        error (:func:`imu_scale_sd`), ``a_wheel_max`` from :func:`wheel_acceleration_limit`,
+        and ``mu_gate`` = 0: the braked-wheel measurement off (under the threshold ABS it
+        changes nothing, and on split mu it takes the low side's wheels near their peak:
+        RMS 0.015 -> 0.083 m/s; docs/speed_abs.md). Otherwise ``SpeedConfig()``.
     """
     on = production_log(meta) if compensate is None else bool(compensate)
     if not on:
@@ -242,4 +245,5 @@ def config_for_log(meta, vehicle: VehicleParams | None = None,
     vehicle = load_vehicle() if vehicle is None else vehicle
     return SpeedConfig(compensate_attitude=True, abs_wheels=True, r_meas=0.01, q_v=3.0e-5,
                        b0_sd=0.6, ax_delay=imu_delay(meta), k0_sd=imu_scale_sd(meta),
+                       mu_gate=0.0,
                        a_wheel_max=wheel_acceleration_limit(vehicle))
