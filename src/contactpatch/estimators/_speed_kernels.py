@@ -20,6 +20,13 @@ measurement variance, y innovation, S innovation variance, K gain):
    braking; two scalar updates in steady driving);
 5. :func:`_calibrate_radii` - the wheel-radius scales in straight, steady, torque-free running.
 
+The ABS mode (``abs_wheels``; docs/speed_abs.md) adds, in the same step: the third state as
+the accelerometer's scale error while braking (``_speed_kf._predict``), the least-slipping
+braked wheel as the measurement (``_speed_brake.brake_measurement``), the wheels divided by
+(1 + their predicted slip) outside braking (``_speed_brake.slip_corrected``), the
+accelerometer's delay (``ax_delay``) and the crawl variance ``r_low``. The prediction and
+update algebra is in ``_speed_kf``.
+
 The pieces pass scalars and small tuples only (an array handed to an inlined function costs a
 reference-count pair per call inside the loop); the state lives in a flat float64 array between
 blocks, with the named layout :data:`State` generated from the same field list as the in-loop
