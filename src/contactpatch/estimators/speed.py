@@ -44,6 +44,15 @@ from contactpatch.errors import InputError
 from contactpatch.estimators import _speed_kernels as _k
 from contactpatch.estimators._conditioning import production_log
 from contactpatch.estimators._layout import plain
+from contactpatch.estimators._speed_config import (  # noqa: F401 - re-exported
+    MU_MAX,
+    P_BRAKE_MAX,
+    SpeedConfig,
+    config_for_log,
+    imu_delay,
+    imu_scale_sd,
+    wheel_acceleration_limit,
+)
 from contactpatch.estimators._speed_kernels import Geo, Out, State
 from contactpatch.io.columns import channel_matrix
 from contactpatch.vehicle.params import VehicleParams, load_vehicle
@@ -51,94 +60,8 @@ from contactpatch.vehicle.params import VehicleParams, load_vehicle
 _OUT, _STATE, _GEO = plain(Out), plain(State), plain(Geo)
 
 __all__ = ["SpeedConfig", "SpeedEstimator", "SpeedResult", "SpeedSample", "SpeedState",
-           "estimate_speed", "production_log"]
-
-
-@dataclass(frozen=True)
-class SpeedConfig:
-    """Tuning of the speed filter.
-
-    Parameters
-    ----------
-    q_v : float [(m/s^2)^2 s]
-        PSD of the accelerometer error (process noise of v).
-    q_b : float [(m/s^3)^2 s]
-        PSD of the accelerometer-bias drift.
-    q_a : float [(m/s^3)^2 s]
-        PSD of the acceleration random walk without ax.
-    q_d : float [1/s]
-        PSD of the drift of the driven wheels' slip ratio in steady driving.
-    r_meas : float [(m/s)^2]
-        Variance of ONE wheel's speed sample (a mean of n wheels has r_meas / n).
-    r_gate : float [(m/s)^2]
-        Variance of a gated measurement.
-    slip_gate : float [-]
-        Slip of a braked wheel against v_hat above which it is gated (with ax, above 3 m/s).
-    acc_gate : float [m/s^2]
-        Difference between a braked wheel's acceleration ``domega R`` and ax that gates it.
-    slip_scale : float [-]
-        Slip below v_hat within which a braked wheel still counts (with ax).
-    brake_on : float [N m]
-        Brake or drive torque that counts as braking or driving.
-    ax_brake : float [m/s^2]
-        Deceleration (ax < -ax_brake) that counts as braking.
-    tau_radius : float [s]
-        Time constant of the wheel-radius calibration.
-    tau_wheel_acc : float [s]
-        Smoothing of the wheel accelerations.
-    v0_sd : float [m/s]
-        Initial sd of v.
-    b0_sd : float [m/s^2]
-        Initial sd of the bias.
-    up_gate : float [-]
-        A braked wheel faster than v_hat by more than this fraction is ignored (a wheel spinning
-        up after an ABS release overshoots the car while its tyre force relaxes).
-    v_wheel_max : float [m/s]
-        Largest plausible |omega R| of a wheel (default 100 m/s = 360 km/h; the CAN 'invalid'
-        value 655.35 km/h and numeric spikes lie beyond it).
-    a_wheel_max : float [m/s^2]
-        Largest plausible circumferential acceleration |domega/dt| R of a wheel (default
-        1000 m/s^2, about 100 g: twice the ~450 m/s^2 a wheel of J = 1 kg m^2 reaches when a
-        full 5 kN tyre force meets a released brake, mu R Fz / J * R).
-    compensate_attitude : bool
-        Invert the body pitch the accelerometer sees (``ax (1 + g k_pitch)`` braking, the exact
-        model of bench/imu.py with the believed vehicle's ``pitch_gradient``) before ax enters
-        the filter, as a production ESC does (docs/sensors.md). Off by default (a `none` or
-        `paper` log has no gravity in ax); the runner switches it on for production logs.
-        The ax offset needs no switch: the bias state b is it, learnt against the wheel speeds
-        (frozen while braking).
-    """
-
-    q_v: float = 2.5e-4
-    q_b: float = 1.0e-4
-    q_a: float = 25.0
-    q_d: float = 1.0e-6
-    r_meas: float = 0.14
-    r_gate: float = 1.0e6
-    slip_gate: float = 0.05
-    acc_gate: float = 2.0
-    slip_scale: float = 0.0
-    brake_on: float = 2.0
-    ax_brake: float = 0.5
-    tau_radius: float = 30.0
-    tau_wheel_acc: float = 0.01
-    v0_sd: float = 1.0
-    b0_sd: float = 0.3
-    up_gate: float = 0.0
-    v_wheel_max: float = 100.0
-    a_wheel_max: float = 1000.0
-    compensate_attitude: bool = False
-
-    def packed(self) -> np.ndarray:
-        """The parameters as the kernel takes them.
-
-        Returns
-        -------
-        numpy.ndarray, shape (Par.SIZE,)
-            The fields above in their units, in the slots of :data:`_speed_kernels.Par`
-            (generated from the same ``PAR_FIELDS``).
-        """
-        return np.array([getattr(self, name) for name in _k.PAR_FIELDS], dtype=float)
+           "config_for_log", "estimate_speed", "imu_delay", "imu_scale_sd", "production_log",
+           "wheel_acceleration_limit"]
 
 
 @dataclass(frozen=True, repr=False)
@@ -288,6 +211,9 @@ def _geometry(vp: VehicleParams) -> np.ndarray:
     geo[_GEO.DRIVEN:_GEO.DRIVEN + 4] = {"fwd": (1, 1, 0, 0), "rwd": (0, 0, 1, 1),
                                         "awd": (1, 1, 1, 1)}[vp.drive]
     geo[_GEO.K_PITCH] = float(getattr(vp, "pitch_gradient", 0.0))
+    geo[_GEO.M], geo[_GEO.LF], geo[_GEO.LR], geo[_GEO.H], geo[_GEO.JW] = (
+        vp.m, vp.lf, vp.lr, vp.h, vp.jw)
+    geo[_GEO.F_ROLL] = vp.f_roll
     return geo
 
 
