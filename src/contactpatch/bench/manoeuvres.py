@@ -39,6 +39,9 @@ MANOEUVRES: dict[str, str] = {
                     "(smart-tyre calibration run)",
     "accel-brake": "from rest: accelerate to 80 km/h, cruise, brake at 0.3 g to a stop, "
                    "stand still (smart-tyre dynamic run)",
+    "drive-cycle": "90 s of ordinary driving at 50-100 km/h: accelerating, braking, lane "
+                   "changes and bends at changing speeds, |a_y| <= 2.5 m/s^2 (the test of the "
+                   "identification without a preamble)",
 }
 """Manoeuvre name -> one-line description (``contactpatch manoeuvres`` lists these)."""
 
@@ -302,6 +305,65 @@ def _accel_brake(speed_kph=None, **o):
         brake=((0.0, t2, t2 + 0.5, d + 1), (0.0, 0.0, a, a)), settings=o)
 
 
+DRIVE_CYCLE_EVENTS = (
+    # (t [s], kind, length [s], a_y [m/s^2]): kind "lc" one sine period of steer (a lane
+    # change), "bend" a raised-cosine ramp in, hold, ramp out (ramps of a quarter of the length)
+    (11.0, "lc", 3.0, 2.0), (15.5, "bend", 6.0, 2.0), (29.0, "lc", 2.0, 1.5),
+    (32.0, "lc", 2.0, -1.5), (35.0, "bend", 5.0, -2.5), (40.5, "bend", 4.0, 1.8),
+    (51.0, "lc", 1.5, 1.2), (53.5, "lc", 4.0, -2.0), (63.0, "bend", 7.0, 2.5),
+    (70.5, "lc", 2.5, -1.5), (79.0, "bend", 5.0, -2.0), (84.5, "lc", 3.0, 1.5),
+)
+"""Steering events of ``drive-cycle``, each sized for its lateral acceleration at the planned
+speed (:func:`_drive_cycle`)."""
+DRIVE_CYCLE_SPEED = ((0.0, 16.7), (3.0, 16.7), (10.0, 27.8), (24.0, 27.8), (24.0, -1.0),
+                     (28.0, -1.0), (28.0, 20.0), (44.0, 20.0), (48.5, 25.0), (57.0, 25.0),
+                     (57.0, -1.0), (60.5, -1.0), (60.5, 17.0), (72.0, 17.0), (77.0, 22.5),
+                     (87.0, 22.5), (87.0, -1.0), (90.0, -1.0))
+"""(t [s], speed target [m/s]) of ``drive-cycle`` at the default 60 km/h start (< 0: coast,
+while the brake table brakes); the speeds scale with ``speed_kph``."""
+DRIVE_CYCLE_BRAKE = ((24.0, 28.0, 2.0), (57.0, 60.5, 2.5), (87.0, 90.0, 3.0))
+"""(t_start [s], t_end [s], demand [m/s^2]) of the straight braking phases of ``drive-cycle``."""
+
+
+def _drive_cycle(speed_kph=None, **o):
+    """Ordinary driving: speed changes on the straights, steering at (nearly) steady speed.
+
+    The steer of an event of lateral acceleration a_y at speed v is a_y (L/v^2 + K) rad with
+    L = 2.39 m and K = 0.0018 rad s^2/m (the default sedan's wheelbase and understeer at
+    these levels, from ``step-steer``), times ``ay_scale``; brake ramps of 0.4 s.
+    """
+    o = _opts(o, {"ay_scale": 1.0, "decel_scale": 1.0, "duration": 90.0}, "drive-cycle")
+    scale = _speed(speed_kph, 60.0) / 16.7
+    d = o["duration"]
+    st, sv = np.array(DRIVE_CYCLE_SPEED, float).T.copy()
+    sv = np.where(sv > 0, sv * scale, -1.0)
+    st += np.r_[0.0, np.where(np.diff(st) == 0.0, 1e-6, 0.0)].cumsum()  # strictly increasing
+    tg = np.arange(0.0, d + 1.0, 0.02)
+    delta = np.zeros_like(tg)
+    for t0, kind, length, ay in DRIVE_CYCLE_EVENTS:
+        v = float(np.interp(t0, st, np.abs(sv)))
+        amp = o["ay_scale"] * ay * (2.39 / v**2 + 0.0018)
+        x = (tg - t0) / length
+        inside = (x >= 0) & (x <= 1)
+        if kind == "lc":
+            delta += np.where(inside, amp * np.sin(2 * np.pi * x), 0.0)
+        else:
+            ramp = np.clip(np.minimum(x, 1 - x) * 4, 0.0, 1.0)
+            delta += np.where(inside, amp * 0.5 * (1 - np.cos(np.pi * ramp)), 0.0)
+    bt, bv = [0.0], [0.0]
+    for t0, t1, a in DRIVE_CYCLE_BRAKE:
+        a *= o["decel_scale"]
+        bt += [t0, t0 + 0.4, t1 - 0.4, t1]
+        bv += [0.0, a, a, 0.0]
+    bt.append(d + 1.0)
+    bv.append(0.0)
+    keep = st <= d + 1.0
+    return Scenario("drive-cycle", float(sv[0]), d, steer=(tg, delta),
+                    brake=(np.array(bt), np.array(bv)),
+                    speed_target=(np.r_[st[keep], d + 1.0], np.r_[sv[keep], sv[keep][-1]]),
+                    settings=o)
+
+
 BUILDERS = {
     "step-steer": _step_steer,
     "brake-lane-change": _brake_lane_change,
@@ -313,6 +375,7 @@ BUILDERS = {
     "double-lane-change": _double_lane_change,
     "quasi-static": _quasi_static,
     "accel-brake": _accel_brake,
+    "drive-cycle": _drive_cycle,
 }
 NEEDS_MU_STAR = {"straight-braking", "split-mu-braking"}
 
