@@ -120,6 +120,10 @@ class IdentificationConfig:
     learn_offsets : bool
         Learn the yaw-rate, ay and ax offsets online from the window's first sample (the force
         estimator's option of the same name).
+    hac : bool
+        The sd of a fit from the residuals by the Newey-West (HAC) sandwich instead of
+        :func:`residual_scale` (what the online identification over a whole log uses:
+        :mod:`contactpatch.estimators._ident_online`); never below the fixed-sigma sd.
     """
 
     t0: float = 0.0
@@ -136,6 +140,7 @@ class IdentificationConfig:
     sigma_yaw: float = 200.0
     compensate_attitude: bool = False
     learn_offsets: bool = False
+    hac: bool = False
 
 
 @dataclass(frozen=True)
@@ -164,6 +169,8 @@ class IdentifiedParameters:
         Gated sample count per step ("mass", "lateral", "yaw").
     notes : tuple of str
         The steps that kept the believed value, and why.
+    sd : dict of str to float
+        The sd of each fit ("m" [kg], "iz" [kg m^2], "lf" [m]) that ran, accepted or not.
     """
 
     m: float
@@ -176,6 +183,7 @@ class IdentifiedParameters:
     vehicle: VehicleParams
     samples: dict
     notes: tuple[str, ...]
+    sd: dict = dataclasses.field(default_factory=dict)
 
 
 def _rls_fit(y, phi, mask, theta0, p0, sigma, dt):
@@ -253,11 +261,19 @@ def _verdict(name, unit, fmt, fit, belief, sd, sd_max, sd_of, why, physical, unp
 
 
 def _scalar_fit(name, unit, y_unit, y, phi, mask, theta0, p0, sigma, dt, belief, max_sd,
-                max_change, not_excited):
-    """D1 and D3: fit, sd of theta[0] from the residuals, verdict. Returns (theta, note)."""
+                max_change, not_excited, hac=False, sds=None, key=""):
+    """D1 and D3: fit, sd of theta[0] from the residuals, verdict. Returns (theta, note);
+    the sd goes to ``sds[key]``."""
     th, cov = _rls_fit(y, phi, mask, theta0, p0, sigma, dt)
     k, res, _ = residual_scale(y, phi, mask, th, sigma)
     sd = math.sqrt(cov[0, 0]) * max(k, 1.0)
+    if hac:
+        from contactpatch.estimators._ident_online import hac_covariance
+
+        sd = max(math.sqrt(cov[0, 0]), math.sqrt(max(hac_covariance(y, phi, mask, th)[0, 0],
+                                                     0.0)))
+    if sds is not None:
+        sds[key] = sd
     why = (f"residual rms {res:.0f} {y_unit} vs sigma {sigma:.0f} {y_unit}" if k > 1
            else not_excited)
     note = _verdict(name, unit, ".0f", th[0], belief, sd, max_sd * belief,
@@ -290,7 +306,7 @@ def _window(df: pd.DataFrame, vehicle: VehicleParams, config: IdentificationConf
 
 
 def _identify_mass(s: dict, p: VehicleParams, config: IdentificationConfig, notes: list,
-                   samples: dict) -> tuple[float, float]:
+                   samples: dict, sds: dict | None = None) -> tuple[float, float]:
     """D1: (m [kg], F_res [N]), the belief and 0 where not identified."""
     u = s["u"]
     straight = s["valid"] & (np.abs(s["delta"]) < 3e-3) & (np.abs(s["ay"]) < 0.3)
@@ -304,7 +320,8 @@ def _identify_mass(s: dict, p: VehicleParams, config: IdentificationConfig, note
     th, note = _scalar_fit("mass", "kg", "N", y1, phi1, straight, [p.m, 0.0],
                            np.diag([500.0**2, 200.0**2]), config.sigma_mass, s["dt"], p.m,
                            config.max_sd, config.max_change,
-                           "not excited: needs straight running at two or more a_x levels")
+                           "not excited: needs straight running at two or more a_x levels",
+                           config.hac, sds, "m")
     if note:
         notes.append(note)
         return p.m, 0.0
@@ -350,10 +367,10 @@ def _lateral_pass(s, p, m_hat, lf_try, y2, lin, lat, config):
                        np.eye(nth) * P0_LATERAL * np.array([1, 1, 1, 1e6, 1e6][:nth]),
                        config.sigma_lat, dt)
     k_lat, res_lat, _ = residual_scale(y2, phi2, lin, th, config.sigma_lat)
-    return th, cov, k_lat, res_lat, lag_f, lag_r
+    return th, cov, k_lat, res_lat, lag_f, lag_r, phi2
 
 
-def _identify_lateral(s, p, m_hat, fx, config, notes, samples) -> _Lateral:
+def _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds=None) -> _Lateral:
     """D2: Lf, Cf, Cr (and the cubic terms) with sideslip from leaky integration."""
     dt, leak, big_l = s["dt"], config.leak_s, p.wheelbase
     u_safe = np.maximum(s["u"], 1.0)
@@ -374,9 +391,9 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples) -> _Lateral:
     # the relaxation lengths depend on the static loads (m, Lf): passes from the believed Lf
     lf_try = p.lf
     for _ in range(6 if config.saturation else 3):
-        th, cov, k_lat, res_lat, lat.lag_f, lat.lag_r = _lateral_pass(s, p, m_hat, lf_try, y2,
-                                                                        lin, lat, config)
-        cov = cov[:3, :3] * max(k_lat, 1.0) ** 2
+        th, cov0, k_lat, res_lat, lat.lag_f, lat.lag_r, phi2 = _lateral_pass(
+            s, p, m_hat, lf_try, y2, lin, lat, config)
+        cov = cov0[:3, :3] * max(k_lat, 1.0) ** 2
         cf, cr, d = (float(v) for v in th[:3])
         lat.ef, lat.er = (float(th[3]), float(th[4])) if th.shape[0] == 5 else (0.0, 0.0)
         lf_try = (d + cr * big_l) / (cf + cr) if cf + cr > 0 else float("nan")
@@ -385,6 +402,14 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples) -> _Lateral:
     lat.cf, lat.cr = cf, cr
     grad = np.array([-lf_try, big_l - lf_try, 1.0]) / (cf + cr)
     sd_lf = math.sqrt(max(float(grad @ cov @ grad), 0.0))
+    if config.hac:
+        from contactpatch.estimators._ident_online import hac_covariance
+
+        v_hac = hac_covariance(y2, phi2, lin, th)[:3, :3]
+        sd_lf = math.sqrt(max(float(grad @ cov0[:3, :3] @ grad), float(grad @ v_hac @ grad),
+                              0.0))
+    if sds is not None:
+        sds["lf"] = sd_lf
     why = (f"residual rms {res_lat:.0f} N vs sigma {config.sigma_lat:.0f} N"
            if k_lat > 1 else "not excited: needs steering with two or more "
            "frequencies in the linear range")
@@ -400,7 +425,7 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples) -> _Lateral:
     return lat
 
 
-def _identify_yaw(s, p, fx, lat, config, notes, samples) -> float:
+def _identify_yaw(s, p, fx, lat, config, notes, samples, sds=None) -> float:
     """D3: Iz [kg m^2] from D2's lateral model (the belief where not identified)."""
     if not math.isfinite(lat.cf) or any(n.startswith("Lf") for n in notes):
         samples["yaw"] = 0
@@ -422,7 +447,8 @@ def _identify_yaw(s, p, fx, lat, config, notes, samples) -> float:
     phi3 = _highpass(s["r_dot"], dt, leak)[:, None]
     th, note = _scalar_fit("Iz", "kg m^2", "N m", y3, phi3, lat.lin, [p.iz],
                            np.array([[(0.5 * p.iz) ** 2]]), config.sigma_yaw, dt, p.iz,
-                           config.max_sd_iz, config.max_change, "not excited")
+                           config.max_sd_iz, config.max_change, "not excited", config.hac,
+                           sds, "iz")
     if note:
         notes.append(note)
         return p.iz
@@ -456,21 +482,26 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
     """
     config = config or IdentificationConfig()
     check_channels(df)
-    s = _window(df, vehicle, config)
+    return _identify_signals(_window(df, vehicle, config), vehicle, config)
+
+
+def _identify_signals(s: dict, p: VehicleParams,
+                      config: IdentificationConfig) -> IdentifiedParameters:
+    """D1, D2, D3 on the conditioned signals ``s`` of :func:`_window` (all of them used)."""
     notes: list[str] = []
     samples: dict[str, int] = {}
-    p = vehicle
-    m_hat, f_res = _identify_mass(s, p, config, notes, samples)
+    sds: dict[str, float] = {}
+    m_hat, f_res = _identify_mass(s, p, config, notes, samples, sds)
     # Fx with rolling resistance (loads with the identified mass)
     fz = wheel_loads(dataclasses.replace(p, m=m_hat), s["ax"], s["ay"], fz_min=0.0)
     fx = s["fx_wheel"] - p.f_roll * fz * s["sgn"]
-    lat = _identify_lateral(s, p, m_hat, fx, config, notes, samples)
-    iz_hat = _identify_yaw(s, p, fx, lat, config, notes, samples)
+    lat = _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds)
+    iz_hat = _identify_yaw(s, p, fx, lat, config, notes, samples, sds)
     lf_hat = lat.lf
     ident = dataclasses.replace(p, m=m_hat, iz=iz_hat, lf=lf_hat, lr=p.wheelbase - lf_hat)
     return IdentifiedParameters(m=m_hat, iz=iz_hat, lf=lf_hat, cf=lat.cf, cr=lat.cr,
                                 f_res=f_res, t_freeze=s["t_freeze"], vehicle=ident,
-                                samples=samples, notes=tuple(notes))
+                                samples=samples, notes=tuple(notes), sd=sds)
 
 
 def relaxation_lengths(p: VehicleParams) -> tuple[float, float]:

@@ -1,0 +1,227 @@
+"""Identification of m, Iz, Lf from a log of ordinary driving (docs/identification.md).
+
+The steps D1-D3 of :mod:`contactpatch.estimators.parameters`, with their gates and acceptance
+rules, run over everything logged so far instead of a 4 s window: at every checkpoint
+``t_k = k * every`` [s] each fit takes all the gated samples of ``[0, t_k)`` (recursive least
+squares without forgetting: the information ``sum phi phi^T / sigma^2`` of every gated sample
+accumulates, whatever the manoeuvre), and the first checkpoint at which all three are
+accepted updates the beliefs (they are frozen from then on, as after the preamble). The
+signals are the causal conditioning of the whole log, so the fit at ``t_k`` uses nothing
+logged after ``t_k``.
+
+Over tens of seconds the residuals are dominated by smooth model error (tens of seconds of
+correlation), so the sd of a fit is the Newey-West (HAC) sandwich of its residuals
+(:func:`hac_covariance`), never below the fixed-sigma sd. The bound on Iz's sd is 4 % (2 sd
+within the 8 % the drive cycle asks), m and Lf keep 2 %. Units SI; frames ISO 8855.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from contactpatch.estimators._conditioning import check_channels
+from contactpatch.estimators.parameters import (
+    IdentificationConfig,
+    IdentifiedParameters,
+    _identify_signals,
+    _window,
+)
+from contactpatch.vehicle.params import VehicleParams
+
+__all__ = ["ONLINE_CONFIG", "OnlineIdentification", "hac_covariance", "identify_online",
+           "PARAMS"]
+
+ONLINE_CONFIG = IdentificationConfig(window=math.inf, hac=True, max_sd=0.02, max_sd_iz=0.04)
+"""The settings of :func:`identify_online`: the preamble's gates, sigmas and max_change, the
+HAC sd, max_sd 2 % (m, Lf) and max_sd_iz 4 % (docs/identification.md)."""
+
+PARAMS = ("m", "iz", "lf")
+"""The identified parameters, in the order of the history's columns."""
+
+
+def hac_covariance(y, phi, mask, theta) -> np.ndarray:
+    """Newey-West covariance of a least-squares fit from its residuals.
+
+    ``V = A^-1 Omega A^-1`` with ``A = sum phi_i phi_i^T`` and ``Omega = sum_|k|<=K w_k
+    sum_i g_(i+k) g_i^T``, ``g_i = phi_i e_i``, Bartlett weights ``w_k = 1 - |k|/(K + 1)``;
+    the bandwidth K is the residuals' correlation length (their first non-positive
+    autocorrelation lag, as :func:`~contactpatch.estimators.parameters.residual_scale`). The
+    gated samples are taken as one sequence.
+
+    Parameters
+    ----------
+    y : numpy.ndarray, shape (N,) [unit of y]
+        Outputs.
+    phi : numpy.ndarray, shape (N, n) [unit of y per unit of theta]
+        Regressors.
+    mask : numpy.ndarray of bool, shape (N,)
+        Gated samples.
+    theta : array_like, shape (n,) [unit of theta]
+        The fit.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, n) [unit of theta squared]
+        The covariance (all inf with fewer than two gated samples or a singular A).
+    """
+    theta = np.asarray(theta, float)
+    x = np.asarray(phi, float)[mask]
+    e = (np.asarray(y, float)[mask] - x @ theta)
+    n, m = x.shape
+    if n < 2:
+        return np.full((m, m), np.inf)
+    scale = np.sqrt(np.mean(x * x, axis=0))
+    scale[scale == 0.0] = 1.0
+    xs = x / scale
+    ec = e - e.mean()
+    f = np.fft.rfft(ec, 2 * n)
+    ac = np.fft.irfft(f * np.conj(f), 2 * n)[:n]
+    rho = ac / ac[0] if ac[0] > 0 else np.zeros(n)
+    nonpos = np.nonzero(rho[1:] <= 0.0)[0]
+    band = int(nonpos[0]) + 1 if nonpos.size else n - 1
+    w = 1.0 - np.arange(band + 1) / (band + 1.0)
+    g = np.fft.rfft(xs * e[:, None], 2 * n, axis=0)
+    omega = np.empty((m, m))
+    for a in range(m):
+        for b in range(a, m):
+            c = np.fft.irfft(g[:, a] * np.conj(g[:, b]), 2 * n)
+            val = float(w @ c[:band + 1] + w[1:] @ c[-1:-band - 1:-1])
+            omega[a, b] = omega[b, a] = val
+    try:
+        a_inv = np.linalg.inv(xs.T @ xs)
+    except np.linalg.LinAlgError:
+        return np.full((m, m), np.inf)
+    v = a_inv @ omega @ a_inv
+    return v / np.outer(scale, scale)
+
+
+@dataclass(frozen=True)
+class OnlineIdentification:
+    """Result of :func:`identify_online`.
+
+    Parameters
+    ----------
+    result : IdentifiedParameters
+        What the log's force estimate believes from ``result.t_freeze`` on: the accepted
+        values of the update checkpoint (the beliefs, and ``t_freeze`` after the log's end,
+        when no checkpoint accepted all three); its ``notes`` say what was kept and why.
+    t_update : float or None [s]
+        Time of the update (None: no checkpoint accepted all three).
+    history : pandas.DataFrame
+        One row per checkpoint: ``t`` [s]; per parameter (``m`` [kg], ``iz`` [kg m^2], ``lf``
+        [m]) the fit, ``<p>_sd``, ``<p>_fit_ok`` (the fit passed the rules of
+        :mod:`~contactpatch.estimators.parameters`) and ``<p>_ok`` (passed them here and at the
+        checkpoint before, within :data:`STABLE_SD` sds); ``samples_mass``,
+        ``samples_lateral`` [-].
+    """
+
+    result: IdentifiedParameters
+    t_update: float | None
+    history: pd.DataFrame
+
+
+def _prefix(s: dict, k: int, t_k: float) -> dict:
+    """The conditioned signals of the first k samples (causal filters: the same as computing
+    them on those samples alone)."""
+    out = {key: (v[:k] if isinstance(v, np.ndarray) else v) for key, v in s.items()}
+    out["t_freeze"] = float(t_k)
+    return out
+
+
+def _row(t_k: float, r: IdentifiedParameters, belief: VehicleParams) -> dict:
+    row = {"t": t_k}
+    fits = {"m": r.m, "iz": r.iz, "lf": r.lf}
+    kept = {"m": "mass", "iz": "Iz", "lf": "Lf"}
+    for name in PARAMS:
+        ok = not any(n.startswith(kept[name]) for n in r.notes)
+        row[name] = float(fits[name])
+        row[f"{name}_sd"] = float(r.sd.get(name, math.inf))
+        row[f"{name}_ok"] = bool(ok)
+        row[f"{name}_fit_ok"] = bool(ok)
+    row["samples_mass"] = int(r.samples.get("mass", 0))
+    row["samples_lateral"] = int(r.samples.get("lateral", 0))
+    return row
+
+
+STABLE_SD = 2.0
+"""A fit counts as accepted at a checkpoint only if it was accepted at the one before too and
+moved by at most this many of its sds since (a fit of few independent events can pass the sd
+rule by chance: measured on the drive cycle, an Lf 30 % low with an sd of 2 % at 30 s)."""
+
+
+def _stable(rows: list) -> None:
+    """Apply :data:`STABLE_SD` to the last row (``<p>_ok`` False, ``<p>_why`` set)."""
+    row = rows[-1]
+    prev = rows[-2] if len(rows) > 1 else None
+    for p in PARAMS:
+        if not row[f"{p}_ok"]:
+            continue
+        if prev is None or not prev[f"{p}_fit_ok"]:
+            row[f"{p}_ok"] = False
+        elif abs(row[p] - prev[p]) > STABLE_SD * row[f"{p}_sd"]:
+            row[f"{p}_ok"] = False
+
+
+def identify_online(df: pd.DataFrame, vehicle: VehicleParams,
+                    config: IdentificationConfig | None = None,
+                    every: float = 10.0) -> OnlineIdentification:
+    """Identify m, Iz and Lf over a whole log, updating the beliefs when the information
+    suffices (module docstring).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Log table: ``t`` [s] and the force estimator's sensor channels (contract names, SI,
+        ISO 8855).
+    vehicle : VehicleParams
+        The believed parameters (tracks, wheelbase, wheel radius and inertia, f_r and CdA are
+        taken as known).
+    config : IdentificationConfig, optional
+        Gates, sigmas and acceptance rules (default :data:`ONLINE_CONFIG`); ``t0`` and
+        ``window`` are not used.
+    every : float [s]
+        Time between checkpoints, > 0.
+
+    Returns
+    -------
+    OnlineIdentification
+        The values the estimate uses and from when, and the history per checkpoint.
+
+    Raises
+    ------
+    InputError
+        For a missing or non-numeric channel.
+    """
+    config = dataclasses.replace(config or ONLINE_CONFIG, t0=0.0, window=math.inf)
+    check_channels(df)
+    t = df["t"].to_numpy(dtype=float)
+    s = _window(df, vehicle, config)
+    rows = []
+    update = None
+    last = None
+    checkpoints = list(np.arange(t[0] + every, t[-1], every)) + [t[-1] + s["dt"]]
+    for t_k in checkpoints:
+        k = int(np.searchsorted(t, t_k))
+        r = _identify_signals(_prefix(s, k, t_k), vehicle, config)
+        rows.append(_row(float(t_k), r, vehicle))
+        last = r
+        _stable(rows)
+        if all(rows[-1][f"{p}_ok"] for p in PARAMS):
+            update = r
+            break
+    history = pd.DataFrame(rows)
+    if update is not None:
+        note = (f"updated at t = {update.t_freeze:.1f} s: m sd {update.sd['m']:.0f} kg, "
+                f"Iz sd {update.sd['iz']:.0f} kg m^2, Lf sd {update.sd['lf']:.3f} m")
+        res = dataclasses.replace(update, notes=(*update.notes, note))
+        return OnlineIdentification(res, float(update.t_freeze), history)
+    note = (f"not updated: no checkpoint of {len(rows)} (every {every:g} s) accepted m, Iz and "
+            "Lf together; beliefs kept for this log")
+    res = dataclasses.replace(last, t_freeze=float(t[-1] + s["dt"]), vehicle=vehicle,
+                              notes=(*last.notes, note))
+    return OnlineIdentification(res, None, history)
