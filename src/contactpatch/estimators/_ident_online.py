@@ -30,13 +30,15 @@ from contactpatch.estimators.parameters import (
     IdentifiedParameters,
     _identify_signals,
     _window,
+    identify_parameters,
 )
 from contactpatch.vehicle.params import VehicleParams
 
 __all__ = ["ONLINE_CONFIG", "OnlineIdentification", "hac_covariance", "identify_online",
-           "PARAMS"]
+           "identify_log", "PARAMS", "STABLE_SD"]
 
-ONLINE_CONFIG = IdentificationConfig(window=math.inf, hac=True, max_sd=0.02, max_sd_iz=0.04)
+ONLINE_CONFIG = IdentificationConfig(window=math.inf, hac=True, gate_wheels=True, max_sd=0.02,
+                                     max_sd_iz=0.04)
 """The settings of :func:`identify_online`: the preamble's gates, sigmas and max_change, the
 HAC sd, max_sd 2 % (m, Lf) and max_sd_iz 4 % (docs/identification.md)."""
 
@@ -225,3 +227,43 @@ def identify_online(df: pd.DataFrame, vehicle: VehicleParams,
     res = dataclasses.replace(last, t_freeze=float(t[-1] + s["dt"]), vehicle=vehicle,
                               notes=(*last.notes, note))
     return OnlineIdentification(res, None, history)
+
+
+def identify_log(df: pd.DataFrame, meta: dict, vehicle: VehicleParams,
+                 compensate: bool = False) -> IdentifiedParameters:
+    """m, Iz, Lf for a log: from its preamble if it has one, else from the whole drive.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Log table (``t`` [s], the force estimator's sensor channels; SI, ISO 8855).
+    meta : dict
+        Its metadata: a bench log whose ``settings["preamble"]`` is "identification" is
+        identified over the preamble
+        (:func:`~contactpatch.estimators.parameters.identify_parameters`), any other over the whole
+        log with :func:`identify_online`.
+    vehicle : VehicleParams
+        The believed parameters.
+    compensate : bool
+        The ESC's compensations in the conditioning (``compensate_attitude`` and
+        ``learn_offsets``).
+
+    Returns
+    -------
+    IdentifiedParameters
+        The values and ``t_freeze`` [s], the time they apply from (after the log's end when the
+        online identification accepted no update); ``sd`` [kg, kg m^2, m] per fit.
+
+    Raises
+    ------
+    InputError
+        For a missing or non-numeric channel.
+    """
+    settings = meta.get("settings", {}) if isinstance(meta, dict) else {}
+    if isinstance(settings, dict) and settings.get("preamble") == "identification":
+        return identify_parameters(df, vehicle, IdentificationConfig(
+            compensate_attitude=compensate, learn_offsets=compensate))
+    # the learnt offsets are not used: D1 takes a constant a_x offset into F_res, D2 and D3
+    # high-pass every term; on the drive cycle they were 0.4-0.7 m/s^2 off (docs)
+    config = dataclasses.replace(ONLINE_CONFIG, compensate_attitude=compensate)
+    return identify_online(df, vehicle, config).result

@@ -51,7 +51,8 @@ from contactpatch.estimators.rls import RLSConfig, RLSState, _rls_run
 from contactpatch.vehicle.loads import wheel_loads
 from contactpatch.vehicle.params import VehicleParams
 
-__all__ = ["IdentificationConfig", "IdentifiedParameters", "identify_parameters",
+__all__ = ["IdentificationConfig", "IdentifiedParameters", "identify_parameters", "identify_log",
+           "identify_online",
            "preamble_steer", "relaxation_lengths", "residual_scale", "PREAMBLE_TONES",
            "P0_LATERAL"]
 
@@ -120,6 +121,9 @@ class IdentificationConfig:
     learn_offsets : bool
         Learn the yaw-rate, ay and ax offsets online from the window's first sample (the force
         estimator's option of the same name).
+    gate_wheels : bool
+        Gate on the non-driven wheels' acceleration and on r u instead of the accelerometers'
+        a_x and a_y (immune to the accelerometers' offsets; the online identification).
     hac : bool
         The sd of a fit from the residuals by the Newey-West (HAC) sandwich instead of
         :func:`residual_scale` (what the online identification over a whole log uses:
@@ -141,6 +145,7 @@ class IdentificationConfig:
     compensate_attitude: bool = False
     learn_offsets: bool = False
     hac: bool = False
+    gate_wheels: bool = False
 
 
 @dataclass(frozen=True)
@@ -300,6 +305,12 @@ def _window(df: pd.DataFrame, vehicle: VehicleParams, config: IdentificationConf
     s["fx_wheel"] = (s["torque"] - s["brake"] * s["sgn"] - p.jw * s["omega_dot"]) / p.rw
     drive = {"fwd": [2, 3], "rwd": [0, 1], "awd": [0, 1, 2, 3]}[p.drive]
     s["u"] = np.mean(s["omega"][:, drive], axis=1) * p.rw
+    s["ax_gate"], s["ay_gate"] = s["ax"], s["ay"]
+    if config.gate_wheels:
+        # 0.3 s low-pass: the encoders' quantisation makes the wheel acceleration noisy
+        s["ax_gate"] = lfilter([1 - math.exp(-dt / 0.3)], [1.0, -math.exp(-dt / 0.3)],
+                               np.mean(s["omega_dot"][:, drive], axis=1) * p.rw)
+        s["ay_gate"] = s["r"] * s["u"]
     s["dt"] = dt
     s["t_freeze"] = float(t_freeze)
     return s
@@ -309,7 +320,7 @@ def _identify_mass(s: dict, p: VehicleParams, config: IdentificationConfig, note
                    samples: dict, sds: dict | None = None) -> tuple[float, float]:
     """D1: (m [kg], F_res [N]), the belief and 0 where not identified."""
     u = s["u"]
-    straight = s["valid"] & (np.abs(s["delta"]) < 3e-3) & (np.abs(s["ay"]) < 0.3)
+    straight = s["valid"] & (np.abs(s["delta"]) < 3e-3) & (np.abs(s["ay_gate"]) < 0.3)
     straight &= (np.abs(s["r"]) < 0.02) & (u > 1.0)
     y1 = s["fx_wheel"].sum(axis=1) - 0.5 * p.rho_air * p.cda * u * u
     phi1 = np.column_stack([s["ax"] + p.f_roll * G, np.ones_like(u)])
@@ -376,7 +387,8 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds=None) -> _Lat
     u_safe = np.maximum(s["u"], 1.0)
     beta = _leaky_integral(s["ay"] - s["r"] * s["u"], dt, leak) / u_safe
     # linear range and pure cornering (no braking or traction transients)
-    lin = s["valid"] & (np.abs(s["ay"]) < 3.0) & (s["u"] > 10.0) & (np.abs(s["ax"]) < 0.5)
+    lin = s["valid"] & (np.abs(s["ay_gate"]) < 3.0) & (s["u"] > 10.0)
+    lin &= np.abs(s["ax_gate"]) < 0.5
     delta = s["delta"]
     # the leak acts on beta; the same high-pass on every other term keeps the relation exact
     y2 = _highpass(m_hat * s["ay"] - (fx[:, 0] + fx[:, 1]) * np.sin(delta), dt, leak)
@@ -566,3 +578,13 @@ def _highpass(x: np.ndarray, dt: float, tau: float) -> np.ndarray:
     the regression keeps its form with the leaky sideslip (H beta = leaky integral of beta')."""
     b, a = bilinear([1.0, 0.0], [1.0, 1.0 / tau], fs=1.0 / dt)
     return lfilter(b, a, np.nan_to_num(x))
+
+
+def __getattr__(name: str):
+    """identify_log, identify_online: the identification over a whole log, built on the steps
+    above (contactpatch.estimators._ident_online), imported on first use."""
+    if name in ("identify_log", "identify_online"):
+        from contactpatch.estimators import _ident_online
+
+        return getattr(_ident_online, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -16,11 +16,7 @@ from contactpatch.estimators.forces import (
     check_channels,
     estimate_forces,
 )
-from contactpatch.estimators.parameters import (
-    IdentificationConfig,
-    IdentifiedParameters,
-    identify_parameters,
-)
+from contactpatch.estimators.parameters import IdentifiedParameters, identify_log
 from contactpatch.runner import compensations_on
 
 if TYPE_CHECKING:
@@ -66,8 +62,7 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
     switch = None
     prod = compensations_on(meta, options)
     if options.identify_params:
-        ident = identify_parameters(df, options.vehicle, IdentificationConfig(
-            compensate_attitude=prod, learn_offsets=prod))
+        ident = identify_log(df, meta, options.vehicle, prod)
         switch = (ident.t_freeze, ident.vehicle)
     config = DEFAULT_CONFIG
     if prod:
@@ -85,4 +80,4 @@ def _record(ident: IdentifiedParameters) -> dict:
     return {"m": float(v.m), "iz": float(v.iz), "lf": float(v.lf), "lr": float(v.lr),
             "t_freeze": float(ident.t_freeze),
             "samples": {str(k): int(n) for k, n in ident.samples.items()},
-            "notes": list(ident.notes)}
+            "notes": list(ident.notes), "sd": {str(k): float(v) for k, v in ident.sd.items()}}
