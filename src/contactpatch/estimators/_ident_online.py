@@ -37,8 +37,8 @@ from contactpatch.vehicle.params import VehicleParams
 __all__ = ["ONLINE_CONFIG", "OnlineIdentification", "hac_covariance", "identify_online",
            "identify_log", "PARAMS", "STABLE_SD"]
 
-ONLINE_CONFIG = IdentificationConfig(window=math.inf, hac=True, gate_wheels=True, max_sd=0.02,
-                                     max_sd_iz=0.04)
+ONLINE_CONFIG = IdentificationConfig(window=math.inf, hac=True, gate_wheels=True,
+                                     offsets_highpass=True, max_sd=0.02, max_sd_iz=0.04)
 """The settings of :func:`identify_online`: the preamble's gates, sigmas and max_change, the
 HAC sd, max_sd 2 % (m, Lf) and max_sd_iz 4 % (docs/identification.md)."""
 

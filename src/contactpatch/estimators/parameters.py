@@ -51,8 +51,7 @@ from contactpatch.estimators.rls import RLSConfig, RLSState, _rls_run
 from contactpatch.vehicle.loads import wheel_loads
 from contactpatch.vehicle.params import VehicleParams
 
-__all__ = ["IdentificationConfig", "IdentifiedParameters", "identify_parameters", "identify_log",
-           "identify_online",
+__all__ = ["IdentificationConfig", "IdentifiedParameters", "identify_parameters",
            "preamble_steer", "relaxation_lengths", "residual_scale", "PREAMBLE_TONES",
            "P0_LATERAL"]
 
@@ -121,6 +120,9 @@ class IdentificationConfig:
     learn_offsets : bool
         Learn the yaw-rate, ay and ax offsets online from the window's first sample (the force
         estimator's option of the same name).
+    offsets_highpass : bool
+        High-pass every term of D2 and D3 once more, the sideslip included, so that constant
+        offsets of a_y, r and delta drop out (:func:`_highpass2`; the online identification).
     gate_wheels : bool
         Gate on the non-driven wheels' acceleration and on r u instead of the accelerometers'
         a_x and a_y (immune to the accelerometers' offsets; the online identification).
@@ -146,6 +148,7 @@ class IdentificationConfig:
     learn_offsets: bool = False
     hac: bool = False
     gate_wheels: bool = False
+    offsets_highpass: bool = False
 
 
 @dataclass(frozen=True)
@@ -385,16 +388,18 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds=None) -> _Lat
     """D2: Lf, Cf, Cr (and the cubic terms) with sideslip from leaky integration."""
     dt, leak, big_l = s["dt"], config.leak_s, p.wheelbase
     u_safe = np.maximum(s["u"], 1.0)
-    beta = _leaky_integral(s["ay"] - s["r"] * s["u"], dt, leak) / u_safe
+    hp = _highpass2 if config.offsets_highpass else _highpass
+    vy = _leaky_integral(s["ay"] - s["r"] * s["u"], dt, leak)
+    beta = (_highpass(vy, dt, leak) if config.offsets_highpass else vy) / u_safe
     # linear range and pure cornering (no braking or traction transients)
     lin = s["valid"] & (np.abs(s["ay_gate"]) < 3.0) & (s["u"] > 10.0)
     lin &= np.abs(s["ax_gate"]) < 0.5
     delta = s["delta"]
     # the leak acts on beta; the same high-pass on every other term keeps the relation exact
-    y2 = _highpass(m_hat * s["ay"] - (fx[:, 0] + fx[:, 1]) * np.sin(delta), dt, leak)
+    y2 = hp(m_hat * s["ay"] - (fx[:, 0] + fx[:, 1]) * np.sin(delta), dt, leak)
     lat = _Lateral(lf=p.lf, cf=float("nan"), cr=float("nan"), ef=0.0, er=0.0,
-                   delta_h=_highpass(delta, dt, leak), beta=beta,
-                   rho=_highpass(s["r"] / u_safe, dt, leak), lin=lin, lag_f=None, lag_r=None,
+                   delta_h=hp(delta, dt, leak), beta=beta,
+                   rho=hp(s["r"] / u_safe, dt, leak), lin=lin, lag_f=None, lag_r=None,
                    u_safe=u_safe)
     samples["lateral"] = int((lin & (np.abs(delta) > 1e-3)).sum())
     if samples["lateral"] < config.min_samples:
@@ -454,9 +459,10 @@ def _identify_yaw(s, p, fx, lat, config, notes, samples, sds=None) -> float:
     c, sn = np.cos(s["delta"]), np.sin(s["delta"])
     mx = (0.5 * p.tf * (fx[:, 1] - fx[:, 0]) * c + 0.5 * p.tr * (fx[:, 3] - fx[:, 2])
           + lf_hat * (fx[:, 0] + fx[:, 1]) * sn)
-    y3 = lf_hat * fyf - lr_hat * fyr + _highpass(mx, dt, leak)
+    hp = _highpass2 if config.offsets_highpass else _highpass
+    y3 = lf_hat * fyf - lr_hat * fyr + hp(mx, dt, leak)
     samples["yaw"] = samples["lateral"]
-    phi3 = _highpass(s["r_dot"], dt, leak)[:, None]
+    phi3 = hp(s["r_dot"], dt, leak)[:, None]
     th, note = _scalar_fit("Iz", "kg m^2", "N m", y3, phi3, lat.lin, [p.iz],
                            np.array([[(0.5 * p.iz) ** 2]]), config.sigma_yaw, dt, p.iz,
                            config.max_sd_iz, config.max_change, "not excited", config.hac,
@@ -503,6 +509,8 @@ def _identify_signals(s: dict, p: VehicleParams,
     notes: list[str] = []
     samples: dict[str, int] = {}
     sds: dict[str, float] = {}
+    if config.offsets_highpass:
+        s = _straight_offsets(s)
     m_hat, f_res = _identify_mass(s, p, config, notes, samples, sds)
     # Fx with rolling resistance (loads with the identified mass)
     fz = wheel_loads(dataclasses.replace(p, m=m_hat), s["ax"], s["ay"], fz_min=0.0)
@@ -578,6 +586,28 @@ def _highpass(x: np.ndarray, dt: float, tau: float) -> np.ndarray:
     the regression keeps its form with the leaky sideslip (H beta = leaky integral of beta')."""
     b, a = bilinear([1.0, 0.0], [1.0, 1.0 / tau], fs=1.0 / dt)
     return lfilter(b, a, np.nan_to_num(x))
+
+
+def _straight_offsets(s: dict) -> dict:
+    """The signals with the yaw-rate and a_y offsets taken out: their medians over the
+    straight running (steer within 2 mrad of its median, |wheel a_x| < 0.5 m/s^2, u > 5 m/s),
+    where both are zero on a level road."""
+    d = s["delta"]
+    straight = s["valid"] & (np.abs(d - np.median(d)) < 2e-3) & (np.abs(s["ax_gate"]) < 0.5)
+    straight &= s["u"] > 5.0
+    if straight.sum() < 100:
+        return s
+    out = dict(s)
+    out["r"] = s["r"] - float(np.median(s["r"][straight]))
+    out["ay"] = s["ay"] - float(np.median(s["ay"][straight]))
+    out["ay_gate"] = out["r"] * out["u"] if s["ay_gate"] is not s["ay"] else out["ay"]
+    return out
+
+
+def _highpass2(x: np.ndarray, dt: float, tau: float) -> np.ndarray:
+    """:func:`_highpass` twice: with the sideslip high-passed once more, a constant offset of
+    a_y or r (which the leaky integral turns into a constant sideslip error) drops out."""
+    return _highpass(_highpass(x, dt, tau), dt, tau)
 
 
 def __getattr__(name: str):
