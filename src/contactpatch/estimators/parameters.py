@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.signal import bilinear, lfilter
+from scipy.signal import bilinear, butter, lfilter
 
 from contactpatch._jit import kernel
 from contactpatch.conventions import G
@@ -390,7 +390,7 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds=None) -> _Lat
     u_safe = np.maximum(s["u"], 1.0)
     hp = _highpass2 if config.offsets_highpass else _highpass
     vy = _leaky_integral(s["ay"] - s["r"] * s["u"], dt, leak)
-    beta = (_highpass(vy, dt, leak) if config.offsets_highpass else vy) / u_safe
+    beta = (_highpass2(vy, dt, leak, 0.0) if config.offsets_highpass else vy) / u_safe
     # linear range and pure cornering (no braking or traction transients)
     lin = s["valid"] & (np.abs(s["ay_gate"]) < 3.0) & (s["u"] > 10.0)
     lin &= np.abs(s["ax_gate"]) < 0.5
@@ -604,10 +604,21 @@ def _straight_offsets(s: dict) -> dict:
     return out
 
 
-def _highpass2(x: np.ndarray, dt: float, tau: float) -> np.ndarray:
-    """:func:`_highpass` twice: with the sideslip high-passed once more, a constant offset of
+LOWPASS_HZ = 4.0
+"""Corner of the 2nd-order Butterworth low-pass that :func:`_highpass2` adds [Hz]: above the
+lateral dynamics of ordinary driving (< 2 Hz), it cuts the white sensor noise in the
+regressors, whose errors-in-variables bias the lateral fit (docs/identification.md)."""
+
+
+def _highpass2(x: np.ndarray, dt: float, tau: float, once: float = 1.0) -> np.ndarray:
+    """:func:`_highpass` twice (once with ``once=0``, for the sideslip, which the leaky
+    integral high-passed already), then a low-pass at :data:`LOWPASS_HZ`: a constant offset of
     a_y or r (which the leaky integral turns into a constant sideslip error) drops out."""
-    return _highpass(_highpass(x, dt, tau), dt, tau)
+    y = _highpass(x, dt, tau)
+    if once:
+        y = _highpass(y, dt, tau)
+    b, a = butter(2, LOWPASS_HZ, fs=1.0 / dt)
+    return lfilter(b, a, y)
 
 
 def __getattr__(name: str):
