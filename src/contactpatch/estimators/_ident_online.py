@@ -222,10 +222,14 @@ def identify_online(df: pd.DataFrame, vehicle: VehicleParams,
                 f"Iz sd {update.sd['iz']:.0f} kg m^2, Lf sd {update.sd['lf']:.3f} m")
         res = dataclasses.replace(update, notes=(*update.notes, note))
         return OnlineIdentification(res, float(update.t_freeze), history)
+    unstable = [f"{label}: fit {rows[-1][p]:.4g} passed the rules at the last checkpoint but "
+                f"not at the one before within {STABLE_SD:g} sd, believed value kept"
+                for p, label in (("m", "mass"), ("iz", "Iz"), ("lf", "Lf"))
+                if rows[-1][f"{p}_fit_ok"] and not rows[-1][f"{p}_ok"]]
     note = (f"not updated: no checkpoint of {len(rows)} (every {every:g} s) accepted m, Iz and "
             "Lf together; beliefs kept for this log")
     res = dataclasses.replace(last, t_freeze=float(t[-1] + s["dt"]), vehicle=vehicle,
-                              notes=(*last.notes, note))
+                              notes=(*last.notes, *unstable, note))
     return OnlineIdentification(res, None, history)
 
 
