@@ -357,7 +357,7 @@ def _drive_cycle(speed_kph=None, **o):
         bv += [0.0, a, a, 0.0]
     bt.append(d + 1.0)
     bv.append(0.0)
-    keep = st <= d + 1.0
+    keep = st < d + 1.0
     return Scenario("drive-cycle", float(sv[0]), d, steer=(tg, delta),
                     brake=(np.array(bt), np.array(bv)),
                     speed_target=(np.r_[st[keep], d + 1.0], np.r_[sv[keep], sv[keep][-1]]),
