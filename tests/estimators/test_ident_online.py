@@ -105,13 +105,14 @@ def test_the_update_uses_nothing_logged_after_it(car, clean_drive):
     believed = car.perturbed(1.10, 1.07, 1.07)
     df = clean_drive.table
     full = identify_online(df, believed)
-    cut = identify_online(df[df["t"] < full.t_update], believed)
-    assert cut.t_update is None                   # the log ends before the last checkpoint
-    part = df[df["t"] < full.t_update + 0.5]
-    again = identify_online(part, believed)
-    assert again.t_update == full.t_update
-    assert (again.result.m, again.result.iz, again.result.lf) == (
-        full.result.m, full.result.iz, full.result.lf)
+    # a log that ends at the update (its last checkpoint there) and one 0.5 s longer give the
+    # values of the whole log (to 1e-9: dt, the median time step, and the vectorised sums differ
+    # in the last bits with the length; a use of later data would move them by orders more)
+    for end in (full.t_update, full.t_update + 0.5):
+        again = identify_online(df[df["t"] < end], believed)
+        assert again.t_update == pytest.approx(full.t_update, abs=1e-9)
+        np.testing.assert_allclose([again.result.m, again.result.iz, again.result.lf],
+                                   [full.result.m, full.result.iz, full.result.lf], rtol=1e-9)
 
 
 @pytest.mark.slow
