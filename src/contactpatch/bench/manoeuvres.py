@@ -315,14 +315,33 @@ DRIVE_CYCLE_EVENTS = (
 )
 """Steering events of ``drive-cycle``, each sized for its lateral acceleration at the planned
 speed (:func:`_drive_cycle`)."""
-DRIVE_CYCLE_SPEED = ((0.0, 16.7), (3.0, 16.7), (10.0, 27.8), (24.0, 27.8), (24.0, -1.0),
-                     (28.0, -1.0), (28.0, 20.0), (44.0, 20.0), (48.5, 25.0), (57.0, 25.0),
-                     (57.0, -1.0), (60.5, -1.0), (60.5, 17.0), (72.0, 17.0), (77.0, 22.5),
-                     (87.0, 22.5), (87.0, -1.0), (90.0, -1.0))
-"""(t [s], speed target [m/s]) of ``drive-cycle`` at the default 60 km/h start (< 0: coast,
-while the brake table brakes); the speeds scale with ``speed_kph``."""
+DRIVE_CYCLE_SPEED = ((0.0, 16.7), (3.0, 16.7), (10.0, 27.8), (24.0, 27.8), (28.0, 20.0),
+                     (44.0, 20.0), (48.5, 25.0), (57.0, 25.0), (60.5, 17.0), (72.0, 17.0),
+                     (77.0, 22.5), (87.0, 22.5), (90.0, 13.5))
+"""(t [s], planned speed [m/s]) of ``drive-cycle`` at the default 60 km/h start, the braking
+phases included; the speeds scale with ``speed_kph``."""
 DRIVE_CYCLE_BRAKE = ((24.0, 28.0, 2.0), (57.0, 60.5, 2.5), (87.0, 90.0, 3.0))
 """(t_start [s], t_end [s], demand [m/s^2]) of the straight braking phases of ``drive-cycle``."""
+DRIVE_CYCLE_MARGIN = 2.0
+"""How far the speed target stays below the planned speed while braking [m/s], so that the
+speed controller lifts off (drive torque 0) rather than drives against the brake."""
+
+
+def _drive_cycle_speed(tg, scale, brake):
+    """Speed target on the grid tg [s]: the planned speeds (1 s moving average, so that the
+    drive torque has no steps), minus a margin that lifts the throttle over the 0.6 s before
+    each braking, holds it off while braking and gives it back over 3 s after."""
+    st, sv = np.array(DRIVE_CYCLE_SPEED, float).T
+    plan = np.interp(tg, st, sv * scale)
+    n = int(round(1.0 / (tg[1] - tg[0])))
+    pad = np.r_[np.full(n // 2, plan[0]), plan, np.full(n - n // 2 - 1, plan[-1])]
+    plan = np.convolve(pad, np.ones(n) / n, mode="valid")
+    margin = np.zeros_like(tg)
+    for t0, t1, _ in brake:
+        knots = ([t0 - 0.6, t0, t0 + 0.5, t1, t1 + 3.0], [0.0, 0.2, DRIVE_CYCLE_MARGIN,
+                                                          DRIVE_CYCLE_MARGIN, 0.0])
+        margin = np.maximum(margin, np.interp(tg, *knots, left=0.0, right=0.0))
+    return plan, plan - margin
 
 
 def _drive_cycle(speed_kph=None, **o):
@@ -330,18 +349,17 @@ def _drive_cycle(speed_kph=None, **o):
 
     The steer of an event of lateral acceleration a_y at speed v is a_y (L/v^2 + K) rad with
     L = 2.39 m and K = 0.0018 rad s^2/m (the default sedan's wheelbase and understeer at
-    these levels, from ``step-steer``), times ``ay_scale``; brake ramps of 0.4 s.
+    these levels, from ``step-steer``), times ``ay_scale``; brake ramps of 0.4 s; the speed
+    target of :func:`_drive_cycle_speed` (no coasting: the drive torque has no steps).
     """
     o = _opts(o, {"ay_scale": 1.0, "decel_scale": 1.0, "duration": 90.0}, "drive-cycle")
     scale = _speed(speed_kph, 60.0) / 16.7
     d = o["duration"]
-    st, sv = np.array(DRIVE_CYCLE_SPEED, float).T.copy()
-    sv = np.where(sv > 0, sv * scale, -1.0)
-    st += np.r_[0.0, np.where(np.diff(st) == 0.0, 1e-6, 0.0)].cumsum()  # strictly increasing
     tg = np.arange(0.0, d + 1.0, 0.02)
+    plan, target = _drive_cycle_speed(tg, scale, DRIVE_CYCLE_BRAKE)
     delta = np.zeros_like(tg)
     for t0, kind, length, ay in DRIVE_CYCLE_EVENTS:
-        v = float(np.interp(t0, st, np.abs(sv)))
+        v = float(np.interp(t0, tg, plan))
         amp = o["ay_scale"] * ay * (2.39 / v**2 + 0.0018)
         x = (tg - t0) / length
         inside = (x >= 0) & (x <= 1)
@@ -355,13 +373,13 @@ def _drive_cycle(speed_kph=None, **o):
         a *= o["decel_scale"]
         bt += [t0, t0 + 0.4, t1 - 0.4, t1]
         bv += [0.0, a, a, 0.0]
-    bt.append(d + 1.0)
+    bt.append(d + 2.0)
     bv.append(0.0)
-    keep = st < d + 1.0
-    return Scenario("drive-cycle", float(sv[0]), d, steer=(tg, delta),
-                    brake=(np.array(bt), np.array(bv)),
-                    speed_target=(np.r_[st[keep], d + 1.0], np.r_[sv[keep], sv[keep][-1]]),
-                    settings=o)
+    keep = np.array(bt) < d + 1.0
+    keep[-1] = True
+    return Scenario("drive-cycle", float(plan[0]), d, steer=(tg, delta),
+                    brake=(np.array(bt)[keep], np.array(bv)[keep]),
+                    speed_target=(tg, target), settings=o)
 
 
 BUILDERS = {
