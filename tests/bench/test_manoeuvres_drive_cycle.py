@@ -46,9 +46,12 @@ def test_drive_cycle_is_listed_and_mixes_speeds_brakes_and_steer_without_a_pream
     assert "preamble" not in scn.settings
     st, sv = scn.speed_target
     assert np.all(np.diff(st) > 0)                      # a table the kernel can interpolate
-    cruise = sv[sv > 0]
-    assert cruise.min() == pytest.approx(60 * KPH, rel=0.01)
-    assert cruise.max() == pytest.approx(100 * KPH, rel=0.01)
+    assert sv.min() > 0                                 # never coasting: no torque steps
+    assert sv.max() == pytest.approx(100 * KPH, rel=0.01)
+    assert sv[st <= 3.0].min() == pytest.approx(60 * KPH, rel=0.01)
+    # below the plan by the margin while braking (the controller lifts off), on it elsewhere
+    braking = (st > 25.0) & (st < 28.0)
+    assert np.all(np.diff(sv[braking]) < 0)
     bt, bv = scn.brake
     assert np.count_nonzero(np.diff(np.r_[0.0, (bv > 0).astype(float)]) > 0) == 3  # 3 brakings
     ts, ds = scn.steer
@@ -62,8 +65,26 @@ def test_drive_cycle_speed_scales_and_bad_options_are_refused():
     slow = build("drive-cycle", speed_kph=30.0)
     assert slow.speed == pytest.approx(30 * KPH)
     assert slow.speed_target[1].max() == pytest.approx(50 * KPH, rel=0.01)
+    assert slow.speed_target[1][0] == pytest.approx(30 * KPH, rel=0.01)
     with pytest.raises(InputError, match="no option 'wobble'"):
         build("drive-cycle", wobble=1.0)
     short = build("drive-cycle", duration=60.0)
-    assert short.duration == 60.0 and short.speed_target[0][-1] == pytest.approx(61.0)
-    assert np.all(np.diff(short.speed_target[0]) > 0)
+    assert short.duration == 60.0 and short.speed_target[0][-1] >= 60.0
+    assert np.all(np.diff(short.brake[0]) > 0) and short.brake[0][-1] > 60.0
+
+
+def test_drive_cycle_drives_smoothly_and_never_drives_against_the_brake():
+    from contactpatch.bench.simulate import simulate
+
+    df = simulate("drive-cycle", rate_hz=200.0).table
+    t = df["t"].to_numpy()
+    torque = df["drive_torque_fl"].to_numpy()
+    # the PI speed controller on a smoothed target: no torque steps (a coast -> drive switch
+    # stepped 285 N m in one sample); 10 N m per 5 ms sample = 2 kN m/s
+    assert np.abs(np.diff(torque)).max() < 10.0
+    assert not ((df["drive_torque_fl"] > 1.0) & (df["brake_torque_fl"] > 5.0)).any()
+    vx, ay, ax = (df[c].to_numpy() for c in ("true_vx", "true_ay", "true_ax"))
+    assert vx.min() > 13.0 and vx.max() < 28.5            # 50-100 km/h
+    assert np.abs(ay).max() < 3.0                           # the identification's linear range
+    assert ax.max() > 1.0 and ax.min() < -2.0               # accelerating and braking
+    assert (np.abs(ay) > 1.5).mean() > 0.2 and t[-1] == pytest.approx(90.0)
