@@ -13,12 +13,9 @@ import numpy as np
 import pytest
 
 from contactpatch.bench.simulate import simulate
-from contactpatch.estimators._ident_online import (
-    ONLINE_CONFIG,
-    hac_covariance,
-    identify_online,
-)
-from contactpatch.estimators.parameters import identify_log, identify_parameters
+from contactpatch.estimators._ident_filters import hac_covariance
+from contactpatch.estimators._ident_online import ONLINE_CONFIG, identify_log, identify_online
+from contactpatch.estimators.parameters import identify_parameters
 from contactpatch.vehicle.params import load_vehicle
 
 TOL = {"m": 0.03, "iz": 0.08, "lf": 0.03}

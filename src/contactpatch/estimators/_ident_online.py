@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from contactpatch.estimators._conditioning import check_channels
+from contactpatch.estimators._ident_filters import hac_covariance
 from contactpatch.estimators.parameters import (
     IdentificationConfig,
     IdentifiedParameters,
@@ -44,62 +45,6 @@ HAC sd, max_sd 2 % (m, Lf) and max_sd_iz 4 % (docs/identification.md)."""
 
 PARAMS = ("m", "iz", "lf")
 """The identified parameters, in the order of the history's columns."""
-
-
-def hac_covariance(y, phi, mask, theta) -> np.ndarray:
-    """Newey-West covariance of a least-squares fit from its residuals.
-
-    ``V = A^-1 Omega A^-1`` with ``A = sum phi_i phi_i^T`` and ``Omega = sum_|k|<=K w_k
-    sum_i g_(i+k) g_i^T``, ``g_i = phi_i e_i``, Bartlett weights ``w_k = 1 - |k|/(K + 1)``;
-    the bandwidth K is the residuals' correlation length (their first non-positive
-    autocorrelation lag, as :func:`~contactpatch.estimators.parameters.residual_scale`). The
-    gated samples are taken as one sequence.
-
-    Parameters
-    ----------
-    y : numpy.ndarray, shape (N,) [unit of y]
-        Outputs.
-    phi : numpy.ndarray, shape (N, n) [unit of y per unit of theta]
-        Regressors.
-    mask : numpy.ndarray of bool, shape (N,)
-        Gated samples.
-    theta : array_like, shape (n,) [unit of theta]
-        The fit.
-
-    Returns
-    -------
-    numpy.ndarray, shape (n, n) [unit of theta squared]
-        The covariance (all inf with fewer than two gated samples or a singular A).
-    """
-    theta = np.asarray(theta, float)
-    x = np.asarray(phi, float)[mask]
-    e = (np.asarray(y, float)[mask] - x @ theta)
-    n, m = x.shape
-    if n < 2:
-        return np.full((m, m), np.inf)
-    scale = np.sqrt(np.mean(x * x, axis=0))
-    scale[scale == 0.0] = 1.0
-    xs = x / scale
-    ec = e - e.mean()
-    f = np.fft.rfft(ec, 2 * n)
-    ac = np.fft.irfft(f * np.conj(f), 2 * n)[:n]
-    rho = ac / ac[0] if ac[0] > 0 else np.zeros(n)
-    nonpos = np.nonzero(rho[1:] <= 0.0)[0]
-    band = int(nonpos[0]) + 1 if nonpos.size else n - 1
-    w = 1.0 - np.arange(band + 1) / (band + 1.0)
-    g = np.fft.rfft(xs * e[:, None], 2 * n, axis=0)
-    omega = np.empty((m, m))
-    for a in range(m):
-        for b in range(a, m):
-            c = np.fft.irfft(g[:, a] * np.conj(g[:, b]), 2 * n)
-            val = float(w @ c[:band + 1] + w[1:] @ c[-1:-band - 1:-1])
-            omega[a, b] = omega[b, a] = val
-    try:
-        a_inv = np.linalg.inv(xs.T @ xs)
-    except np.linalg.LinAlgError:
-        return np.full((m, m), np.inf)
-    v = a_inv @ omega @ a_inv
-    return v / np.outer(scale, scale)
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,7 @@ from contactpatch.estimators._ident_filters import (
     _highpass2,
     _leaky_integral,
     _straight_offsets,
+    hac_covariance,
 )
 from contactpatch.estimators.rls import RLSConfig, RLSState, _rls_run
 from contactpatch.vehicle.loads import wheel_loads
@@ -282,8 +283,6 @@ def _scalar_fit(name, unit, y_unit, y, phi, mask, theta0, p0, sigma, dt, belief,
     k, res, _ = residual_scale(y, phi, mask, th, sigma)
     sd = math.sqrt(cov[0, 0]) * max(k, 1.0)
     if hac:
-        from contactpatch.estimators._ident_online import hac_covariance
-
         sd = max(math.sqrt(cov[0, 0]), math.sqrt(max(hac_covariance(y, phi, mask, th)[0, 0],
                                                      0.0)))
     if sds is not None:
@@ -426,8 +425,6 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds=None) -> _Lat
     grad = np.array([-lf_try, big_l - lf_try, 1.0]) / (cf + cr)
     sd_lf = math.sqrt(max(float(grad @ cov @ grad), 0.0))
     if config.hac:
-        from contactpatch.estimators._ident_online import hac_covariance
-
         v_hac = hac_covariance(y2, phi2, lin, th)[:3, :3]
         sd_lf = math.sqrt(max(float(grad @ cov0[:3, :3] @ grad), float(grad @ v_hac @ grad),
                               0.0))
@@ -579,13 +576,3 @@ def _lag_run(a: np.ndarray, x: np.ndarray) -> np.ndarray:
         acc = a[k] * acc + (1.0 - a[k]) * x[k]
         out[k] = acc
     return out
-
-
-def __getattr__(name: str):
-    """identify_log, identify_online: the identification over a whole log, built on the steps
-    above (contactpatch.estimators._ident_online), imported on first use."""
-    if name in ("identify_log", "identify_online"):
-        from contactpatch.estimators import _ident_online
-
-        return getattr(_ident_online, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -11,12 +11,13 @@ from typing import TYPE_CHECKING
 
 import pandas as pd
 
+from contactpatch.estimators._ident_online import identify_log
 from contactpatch.estimators.forces import (
     DEFAULT_CONFIG,
     check_channels,
     estimate_forces,
 )
-from contactpatch.estimators.parameters import IdentifiedParameters, identify_log
+from contactpatch.estimators.parameters import IdentifiedParameters
 from contactpatch.runner import compensations_on
 
 if TYPE_CHECKING:

@@ -18,8 +18,8 @@ import numpy as np
 import pandas as pd
 
 from contactpatch.bench.simulate import simulate
+from contactpatch.estimators._ident_online import identify_log
 from contactpatch.estimators.forces import DEFAULT_CONFIG, estimate_forces, production_log
-from contactpatch.estimators.parameters import identify_log
 from contactpatch.evaluate.forces import SETTLE_S, force_metrics
 from contactpatch.vehicle.params import load_vehicle
 
