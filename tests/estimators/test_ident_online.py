@@ -130,6 +130,8 @@ def test_production_drive_cycle_accepts_within_twice_the_tolerance_or_keeps_with
                 assert abs(applied[p]) <= 2 * tol, (seed, scale, p, applied)
             else:                                           # not updated: the beliefs
                 assert applied[p] == pytest.approx(scale[("m", "iz", "lf").index(p)] - 1)
+        # the ESC's brake-torque estimate is +/-18 % per wheel: the mass sd is floored by it
+        assert any(n.startswith("mass") and "gain sd" in n for n in res.notes), res.notes
 
 
 def test_a_log_with_the_preamble_is_identified_over_the_preamble_as_before(car):
@@ -141,3 +143,17 @@ def test_a_log_with_the_preamble_is_identified_over_the_preamble_as_before(car):
         want.m, want.iz, want.lf, want.t_freeze, want.notes)
     assert ONLINE_CONFIG.hac and ONLINE_CONFIG.offsets_highpass and ONLINE_CONFIG.gate_wheels
     assert math.isinf(ONLINE_CONFIG.window)
+
+
+def test_torque_gain_sd_from_the_sensor_profile_floors_the_mass_sd(car):
+    from contactpatch.estimators._ident_online import torque_gain_sd
+
+    assert torque_gain_sd({}) == 0.0 and torque_gain_sd({"noise": "paper"}) == 0.0
+    prof = {"drive": {"gain_error_pct": 5.0},
+            "brakes": {"pressure_error_pct": 10.0, "pad_friction_pct": 15.0,
+                       "pad_drift_pct": 3.0}}
+    # uniform +/-h has sd h/sqrt(3); the brake's two gains and its drift add in quadrature
+    want = math.sqrt((10.0**2 + 15.0**2) / 3 + 3.0**2) / 100
+    assert torque_gain_sd({"sensor_profile": prof}) == pytest.approx(want)
+    prof["brakes"] = {}
+    assert torque_gain_sd({"sensor_profile": prof}) == pytest.approx(0.05 / math.sqrt(3))

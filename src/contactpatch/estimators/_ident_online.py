@@ -36,7 +36,7 @@ from contactpatch.estimators.parameters import (
 from contactpatch.vehicle.params import VehicleParams
 
 __all__ = ["ONLINE_CONFIG", "OnlineIdentification", "hac_covariance", "identify_online",
-           "identify_log", "PARAMS", "STABLE_SD"]
+           "identify_log", "PARAMS", "STABLE_SD", "torque_gain_sd"]
 
 ONLINE_CONFIG = IdentificationConfig(window=math.inf, hac=True, gate_wheels=True,
                                      offsets_highpass=True, max_sd=0.02, max_sd_iz=0.04)
@@ -178,6 +178,35 @@ def identify_online(df: pd.DataFrame, vehicle: VehicleParams,
     return OnlineIdentification(res, None, history)
 
 
+def torque_gain_sd(meta: dict) -> float:
+    """Relative sd of the wheel-torque channels' gains from a log's sensor profile.
+
+    Parameters
+    ----------
+    meta : dict
+        Log metadata; its ``sensor_profile`` (a production-profile bench log) gives the drive
+        torque's gain error (``[drive] gain_error_pct``) and the brake torque's (``[brakes]
+        pressure_error_pct``, ``pad_friction_pct``, ``pad_drift_pct``), uniform draws of
+        those half-widths (sd = half-width / sqrt 3) and a drift sd.
+
+    Returns
+    -------
+    float [-]
+        The larger of the drive and the brake gain sd (the mass fit uses both); 0 without a
+        profile.
+    """
+    prof = meta.get("sensor_profile") if isinstance(meta, dict) else None
+    if not isinstance(prof, dict):
+        return 0.0
+    drive = prof.get("drive", {}) or {}
+    brakes = prof.get("brakes", {}) or {}
+    sd_drive = float(drive.get("gain_error_pct", 0.0)) / math.sqrt(3.0)
+    sd_brake = math.sqrt((float(brakes.get("pressure_error_pct", 0.0)) ** 2
+                          + float(brakes.get("pad_friction_pct", 0.0)) ** 2) / 3.0
+                         + float(brakes.get("pad_drift_pct", 0.0)) ** 2)
+    return max(sd_drive, sd_brake) / 100.0
+
+
 def identify_log(df: pd.DataFrame, meta: dict, vehicle: VehicleParams,
                  compensate: bool = False) -> IdentifiedParameters:
     """m, Iz, Lf for a log: from its preamble if it has one, else from the whole drive.
@@ -214,5 +243,6 @@ def identify_log(df: pd.DataFrame, meta: dict, vehicle: VehicleParams,
             compensate_attitude=compensate, learn_offsets=compensate))
     # the learnt offsets are not used: D1 takes a constant a_x offset into F_res, D2 and D3
     # high-pass every term; on the drive cycle they were 0.4-0.7 m/s^2 off (docs)
-    config = dataclasses.replace(ONLINE_CONFIG, compensate_attitude=compensate)
+    config = dataclasses.replace(ONLINE_CONFIG, compensate_attitude=compensate,
+                                 torque_gain_sd=torque_gain_sd(meta))
     return identify_online(df, vehicle, config).result

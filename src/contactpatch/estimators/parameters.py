@@ -127,6 +127,10 @@ class IdentificationConfig:
     learn_offsets : bool
         Learn the yaw-rate, ay and ax offsets online from the window's first sample (the force
         estimator's option of the same name).
+    torque_gain_sd : float [-]
+        Relative sd of the gains of the wheel-torque channels (the ESC's drive and brake
+        torque estimates): a common gain error cannot be told from a mass error, so the mass
+        sd is never below ``m * torque_gain_sd`` (0: torques exact, the bench's none/paper).
     offsets_highpass : bool
         High-pass every term of D2 and D3 once more, the sideslip included, so that constant
         offsets of a_y, r and delta drop out (:func:`_highpass2`; the online identification).
@@ -155,6 +159,7 @@ class IdentificationConfig:
     learn_offsets: bool = False
     hac: bool = False
     gate_wheels: bool = False
+    torque_gain_sd: float = 0.0
     offsets_highpass: bool = False
 
 
@@ -276,7 +281,7 @@ def _verdict(name, unit, fmt, fit, belief, sd, sd_max, sd_of, why, physical, unp
 
 
 def _scalar_fit(name, unit, y_unit, y, phi, mask, theta0, p0, sigma, dt, belief, max_sd,
-                max_change, not_excited, hac=False, sds=None, key=""):
+                max_change, not_excited, hac=False, sds=None, key="", sd_floor=0.0):
     """D1 and D3: fit, sd of theta[0] from the residuals, verdict. Returns (theta, note);
     the sd goes to ``sds[key]``."""
     th, cov = _rls_fit(y, phi, mask, theta0, p0, sigma, dt)
@@ -285,10 +290,14 @@ def _scalar_fit(name, unit, y_unit, y, phi, mask, theta0, p0, sigma, dt, belief,
     if hac:
         sd = max(math.sqrt(cov[0, 0]), math.sqrt(max(hac_covariance(y, phi, mask, th)[0, 0],
                                                      0.0)))
+    if sd_floor > 0.0:
+        sd = math.hypot(sd, sd_floor)
     if sds is not None:
         sds[key] = sd
     why = (f"residual rms {res:.0f} {y_unit} vs sigma {sigma:.0f} {y_unit}" if k > 1
            else not_excited)
+    if sd_floor > 0.0:
+        why += f"; with the torque channels' gain sd, {sd_floor:.0f} {unit}"
     note = _verdict(name, unit, ".0f", th[0], belief, sd, max_sd * belief,
                     f"{max_sd:.0%} of {belief:.0f} {unit}", why,
                     0.3 * belief < th[0] < 3.0 * belief, f"fit {th[0]:.0f} {unit} out of range",
@@ -340,7 +349,7 @@ def _identify_mass(s: dict, p: VehicleParams, config: IdentificationConfig, note
                            np.diag([500.0**2, 200.0**2]), config.sigma_mass, s["dt"], p.m,
                            config.max_sd, config.max_change,
                            "not excited: needs straight running at two or more a_x levels",
-                           config.hac, sds, "m")
+                           config.hac, sds, "m", config.torque_gain_sd * p.m)
     if note:
         notes.append(note)
         return p.m, 0.0
@@ -450,6 +459,10 @@ def _identify_yaw(s, p, fx, lat, config, notes, samples, sds=None) -> float:
     if not math.isfinite(lat.cf) or any(n.startswith("Lf") for n in notes):
         samples["yaw"] = 0
         notes.append("Iz: needs the lateral model of D2, believed value kept")
+        return p.iz
+    if config.hac and any(n.startswith("mass") for n in notes):
+        samples["yaw"] = 0  # D2's axle forces scale with m: Iz would carry the mass error
+        notes.append("Iz: needs the identified mass, believed value kept")
         return p.iz
     dt, leak = s["dt"], config.leak_s
     lf_hat = lat.lf
