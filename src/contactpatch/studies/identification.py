@@ -41,7 +41,8 @@ def _scores(df: pd.DataFrame, frame: pd.DataFrame, t_from: float | None) -> dict
     return {"fy_axle": k["fy_axle"]["e_max"], "fx": k["fx"]["e_max"]}
 
 
-def drive_cycle_case(noise: str, seed: int, errors: dict, vehicle: str = "sedan") -> dict:
+def drive_cycle_case(noise: str, seed: int, errors: dict, vehicle: str = "sedan",
+                     run=None) -> dict:
     """One case of the study (module docstring).
 
     Parameters
@@ -55,6 +56,8 @@ def drive_cycle_case(noise: str, seed: int, errors: dict, vehicle: str = "sedan"
         heavy).
     vehicle : str
         The truth's vehicle (built-in name or TOML).
+    run : SimulationResult, optional
+        The simulation of that noise and seed, if already made.
 
     Returns
     -------
@@ -65,7 +68,8 @@ def drive_cycle_case(noise: str, seed: int, errors: dict, vehicle: str = "sedan"
         (whole log), ``fy_axle_after``, ``fx_after`` (from the update on, NaN without one),
         ``fy_axle_true``, ``fx_true`` (true parameters, whole log) [%]; ``notes``.
     """
-    run = simulate("drive-cycle", vehicle=vehicle, noise=noise, seed=int(seed))
+    if run is None:
+        run = simulate("drive-cycle", vehicle=vehicle, noise=noise, seed=int(seed))
     df, meta = run.table, run.meta
     truth = load_vehicle(vehicle)
     scale = {p: 1.0 + float(errors.get(p, 0.0)) / 100.0 for p in ("m", "iz", "lf")}
