@@ -20,11 +20,12 @@ m = {uniform = [-10, 10]}
 
 def test_builtin_campaigns_parse_with_their_sizes():
     names = builtin_names()
-    assert names == ["faults", "kh2012-robustness", "smart-tyre", "st-friction"], names
+    assert names == ["drive-cycle-ident", "faults", "kh2012-robustness", "smart-tyre",
+                     "st-friction"], names
     sizes = {n: case_count(load_spec(n)) for n in names}
     assert sizes["kh2012-robustness"] >= 300, sizes   # the N >= 300
-    assert sizes == {"faults": 1220, "kh2012-robustness": 900, "smart-tyre": 120,
-                     "st-friction": 384}, sizes
+    assert sizes == {"drive-cycle-ident": 80, "faults": 1220, "kh2012-robustness": 900,
+                     "smart-tyre": 120, "st-friction": 384}, sizes
     kh = load_spec("kh2012-robustness")
     assert set(kh.varied) == {"manoeuvre", "noise", "identify_params", "m", "iz", "lf", "seed"}
     assert kh.factor("m").dist.args == (-10, 10) and kh.factor("iz").dist.args == (-7, 7)

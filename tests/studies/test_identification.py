@@ -33,8 +33,8 @@ def test_noise_free_from_the_update_on_axle_fy_is_within_5_percent(clean_case):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "measured: over the whole log the beliefs are wrong until the update at 70 s; axle-Fy "
-    "e_max 8.6 % here (m +10 %, Iz +7 %, Lf +7 %), and over 20 draws m +-10 %, Iz +-7 %, "
-    "Lf +-7 % only the share in docs/identification.md is <= 5 % (campaign drive-cycle-ident)"))
+    "e_max 12.1 % here (m +10 %, Iz +7 %, Lf +7 %; 2.1 % from the update on), and over draws "
+    "m +-10 %, Iz +-7 %, Lf +-7 % only the share in docs/identification.md is <= 5 %"))
 def test_noise_free_whole_log_axle_fy_is_within_5_percent(clean_case):
     assert clean_case["fy_axle_all"] <= 5.0
 
