@@ -33,18 +33,20 @@ def test_noise_free_from_the_update_on_axle_fy_is_within_5_percent(clean_case):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "measured: over the whole log the beliefs are wrong until the update at 70 s; axle-Fy "
-    "e_max 12.1 % here (m +10 %, Iz +7 %, Lf +7 %; 2.1 % from the update on), and over draws "
-    "m +-10 %, Iz +-7 %, Lf +-7 % only the share in docs/identification.md is <= 5 %"))
+    "e_max 12.1 % here (m +10 %, Iz +7 %, Lf +7 %; 2.1 % from the update on); campaign "
+    "drive-cycle-ident, noise none, with identification: 5 of 20 cases (25 %) <= 5 % over the "
+    "whole log, median 6.8 %, max 11.5 % (from the update on: 20 of 20, max 2.14 %)"))
 def test_noise_free_whole_log_axle_fy_is_within_5_percent(clean_case):
     assert clean_case["fy_axle_all"] <= 5.0
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "measured: production sensors: no update (m kept: the brake-torque estimate's gain sd "
-    "11 % floors its sd; Lf kept: sd 0.06-0.35 m); axle-Fy e_max 12-18 % with or without "
-    "identification and 12-17.5 % with the true parameters (the force estimator's floor on "
-    "production logs, docs/identification.md)"))
+    "measured: production sensors: no update in 20 of 20 cases (m kept: the brake-torque "
+    "estimate's gain sd 11 % floors its sd; Lf kept: sd 0.06-0.5 m); campaign "
+    "drive-cycle-ident: axle-Fy e_max <= 5 % in 0 of 20 cases, median 16.1 %, max 23.1 %; "
+    "with the true parameters median 13.9 %, max 18.2 % (the force estimator's floor on "
+    "production logs)"))
 def test_production_axle_fy_is_within_5_percent():
     row = drive_cycle_case("production", 1, WRONG)
     assert row["fy_axle_all"] <= 5.0
