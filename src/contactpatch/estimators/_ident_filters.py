@@ -26,10 +26,9 @@ def _highpass(x: np.ndarray, dt: float, tau: float) -> np.ndarray:
 
 def _straight_offsets(s: dict) -> dict:
     """The signals with the yaw-rate and a_y offsets taken out: their medians over the
-    straight running (steer within 2 mrad of its median, |wheel a_x| < 0.5 m/s^2, u > 5 m/s),
-    where both are zero on a level road."""
-    d = s["delta"]
-    straight = s["valid"] & (np.abs(d - np.median(d)) < 2e-3) & (np.abs(s["ax_gate"]) < 0.5)
+    straight running (|steer| < 3 mrad, the straight gate of D1: a steering offset is ~1 mrad;
+    |wheel a_x| < 0.5 m/s^2, u > 5 m/s), where both are zero on a level road."""
+    straight = s["valid"] & (np.abs(s["delta"]) < 3e-3) & (np.abs(s["ax_gate"]) < 0.5)
     straight &= s["u"] > 5.0
     if straight.sum() < 100:
         return s

@@ -171,8 +171,8 @@ def identify_online(df: pd.DataFrame, vehicle: VehicleParams,
                 f"not at the one before within {STABLE_SD:g} sd, believed value kept"
                 for p, label in (("m", "mass"), ("iz", "Iz"), ("lf", "Lf"))
                 if rows[-1][f"{p}_fit_ok"] and not rows[-1][f"{p}_ok"]]
-    note = (f"not updated: no checkpoint of {len(rows)} (every {every:g} s) accepted m, Iz and "
-            "Lf together; beliefs kept for this log")
+    note = (f"not updated: not excited enough, no checkpoint of {len(rows)} (every {every:g} s) "
+            "accepted m, Iz and Lf together; beliefs kept for this log")
     res = dataclasses.replace(last, t_freeze=float(t[-1] + s["dt"]), vehicle=vehicle,
                               notes=(*last.notes, *unstable, note))
     return OnlineIdentification(res, None, history)
