@@ -39,9 +39,11 @@ __all__ = ["ONLINE_CONFIG", "OnlineIdentification", "hac_covariance", "identify_
            "identify_log", "PARAMS", "STABLE_SD", "torque_gain_sd"]
 
 ONLINE_CONFIG = IdentificationConfig(window=math.inf, hac=True, gate_wheels=True,
-                                     offsets_highpass=True, max_sd=0.02, max_sd_iz=0.04)
+                                     offsets_highpass=True, max_sd=0.02, max_sd_iz=0.04,
+                                     ay_max_lateral=2.0)
 """The settings of :func:`identify_online`: the preamble's gates, sigmas and max_change, the
-HAC sd, max_sd 2 % (m, Lf) and max_sd_iz 4 % (docs/identification.md)."""
+HAC sd, max_sd 2 % (m, Lf), max_sd_iz 4 % and the linear range |a_y| < 2 m/s^2
+(docs/identification.md)."""
 
 PARAMS = ("m", "iz", "lf")
 """The identified parameters, in the order of the history's columns."""

@@ -127,6 +127,8 @@ class IdentificationConfig:
     learn_offsets : bool
         Learn the yaw-rate, ay and ax offsets online from the window's first sample (the force
         estimator's option of the same name).
+    ay_max_lateral : float [m/s^2]
+        The linear-range gate of D2 and D3 on |a_y|.
     torque_gain_sd : float [-]
         Relative sd of the gains of the wheel-torque channels (the ESC's drive and brake
         torque estimates): a common gain error cannot be told from a mass error, so the mass
@@ -160,6 +162,7 @@ class IdentificationConfig:
     hac: bool = False
     gate_wheels: bool = False
     torque_gain_sd: float = 0.0
+    ay_max_lateral: float = 3.0
     offsets_highpass: bool = False
 
 
@@ -406,7 +409,7 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds=None) -> _Lat
     vy = _leaky_integral(s["ay"] - s["r"] * s["u"], dt, leak)
     beta = (_highpass2(vy, dt, leak, 0.0) if config.offsets_highpass else vy) / u_safe
     # linear range and pure cornering (no braking or traction transients)
-    lin = s["valid"] & (np.abs(s["ay_gate"]) < 3.0) & (s["u"] > 10.0)
+    lin = s["valid"] & (np.abs(s["ay_gate"]) < config.ay_max_lateral) & (s["u"] > 10.0)
     lin &= np.abs(s["ax_gate"]) < 0.5
     delta = s["delta"]
     # the leak acts on beta; the same high-pass on every other term keeps the relation exact
