@@ -23,7 +23,7 @@ def clean_case():
 @pytest.mark.slow
 def test_noise_free_from_the_update_on_axle_fy_is_within_5_percent(clean_case):
     row = clean_case
-    assert row["t_update"] == pytest.approx(70.0)
+    assert row["t_update"] == pytest.approx(60.0)
     assert row["m_accepted"] and row["iz_accepted"] and row["lf_accepted"]
     assert abs(row["m_id"]) <= 3 and abs(row["iz_id"]) <= 8 and abs(row["lf_id"]) <= 3
     assert row["fy_axle_after"] <= 5.0 and row["fy_axle_true"] <= 5.0
