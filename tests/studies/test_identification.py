@@ -32,10 +32,10 @@ def test_noise_free_from_the_update_on_axle_fy_is_within_5_percent(clean_case):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "measured: over the whole log the beliefs are wrong until the update at 70 s; axle-Fy "
-    "e_max 12.1 % here (m +10 %, Iz +7 %, Lf +7 %; 2.1 % from the update on); campaign "
+    "measured: over the whole log the beliefs are wrong until the update at 60 s; axle-Fy "
+    "e_max 12.1 % here (m +10 %, Iz +7 %, Lf +7 %; 1.57 % from the update on); campaign "
     "drive-cycle-ident, noise none, with identification: 5 of 20 cases (25 %) <= 5 % over the "
-    "whole log, median 6.8 %, max 11.5 % (from the update on: 20 of 20, max 2.14 %)"))
+    "whole log, median 6.8 %, max 11.5 % (from the update on, study: 20 of 20, max 1.57 %)"))
 def test_noise_free_whole_log_axle_fy_is_within_5_percent(clean_case):
     assert clean_case["fy_axle_all"] <= 5.0
 
