@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.signal import bilinear, lfilter
+from scipy.signal import lfilter
 
 from contactpatch._jit import kernel
 from contactpatch.conventions import G
@@ -46,6 +46,13 @@ from contactpatch.estimators._conditioning import (
     compensation_vector,
     conditioned_signals,
     raw_matrix,
+)
+from contactpatch.estimators._ident_filters import (
+    _highpass,
+    _highpass2,
+    _leaky_integral,
+    _straight_offsets,
+    hac_covariance,
 )
 from contactpatch.estimators.rls import RLSConfig, RLSState, _rls_run
 from contactpatch.vehicle.loads import wheel_loads
@@ -120,6 +127,22 @@ class IdentificationConfig:
     learn_offsets : bool
         Learn the yaw-rate, ay and ax offsets online from the window's first sample (the force
         estimator's option of the same name).
+    ay_max_lateral : float [m/s^2]
+        The linear-range gate of D2 and D3 on |a_y|.
+    torque_gain_sd : float [-]
+        Relative sd of the gains of the wheel-torque channels (the ESC's drive and brake
+        torque estimates): a common gain error cannot be told from a mass error, so the mass
+        sd is never below ``m * torque_gain_sd`` (0: torques exact, the bench's none/paper).
+    offsets_highpass : bool
+        High-pass every term of D2 and D3 once more, the sideslip included, so that constant
+        offsets of a_y, r and delta drop out (:func:`_highpass2`; the online identification).
+    gate_wheels : bool
+        Gate on the non-driven wheels' acceleration and on r u instead of the accelerometers'
+        a_x and a_y (immune to the accelerometers' offsets; the online identification).
+    hac : bool
+        The sd of a fit from the residuals by the Newey-West (HAC) sandwich instead of
+        :func:`residual_scale` (what the online identification over a whole log uses:
+        :mod:`contactpatch.estimators._ident_online`); never below the fixed-sigma sd.
     """
 
     t0: float = 0.0
@@ -136,6 +159,11 @@ class IdentificationConfig:
     sigma_yaw: float = 200.0
     compensate_attitude: bool = False
     learn_offsets: bool = False
+    hac: bool = False
+    gate_wheels: bool = False
+    torque_gain_sd: float = 0.0
+    ay_max_lateral: float = 3.0
+    offsets_highpass: bool = False
 
 
 @dataclass(frozen=True)
@@ -164,6 +192,8 @@ class IdentifiedParameters:
         Gated sample count per step ("mass", "lateral", "yaw").
     notes : tuple of str
         The steps that kept the believed value, and why.
+    sd : dict of str to float
+        The sd of each fit ("m" [kg], "iz" [kg m^2], "lf" [m]) that ran, accepted or not.
     """
 
     m: float
@@ -176,6 +206,7 @@ class IdentifiedParameters:
     vehicle: VehicleParams
     samples: dict
     notes: tuple[str, ...]
+    sd: dict = dataclasses.field(default_factory=dict)
 
 
 def _rls_fit(y, phi, mask, theta0, p0, sigma, dt):
@@ -253,13 +284,23 @@ def _verdict(name, unit, fmt, fit, belief, sd, sd_max, sd_of, why, physical, unp
 
 
 def _scalar_fit(name, unit, y_unit, y, phi, mask, theta0, p0, sigma, dt, belief, max_sd,
-                max_change, not_excited):
-    """D1 and D3: fit, sd of theta[0] from the residuals, verdict. Returns (theta, note)."""
+                max_change, not_excited, hac=False, sds=None, key="", sd_floor=0.0):
+    """D1 and D3: fit, sd of theta[0] from the residuals, verdict. Returns (theta, note);
+    the sd goes to ``sds[key]``."""
     th, cov = _rls_fit(y, phi, mask, theta0, p0, sigma, dt)
     k, res, _ = residual_scale(y, phi, mask, th, sigma)
     sd = math.sqrt(cov[0, 0]) * max(k, 1.0)
+    if hac:
+        sd = max(math.sqrt(cov[0, 0]), math.sqrt(max(hac_covariance(y, phi, mask, th)[0, 0],
+                                                     0.0)))
+    if sd_floor > 0.0:
+        sd = math.hypot(sd, sd_floor)
+    if sds is not None:
+        sds[key] = sd
     why = (f"residual rms {res:.0f} {y_unit} vs sigma {sigma:.0f} {y_unit}" if k > 1
            else not_excited)
+    if sd_floor > 0.0:
+        why += f"; with the torque channels' gain sd, {sd_floor:.0f} {unit}"
     note = _verdict(name, unit, ".0f", th[0], belief, sd, max_sd * belief,
                     f"{max_sd:.0%} of {belief:.0f} {unit}", why,
                     0.3 * belief < th[0] < 3.0 * belief, f"fit {th[0]:.0f} {unit} out of range",
@@ -284,16 +325,22 @@ def _window(df: pd.DataFrame, vehicle: VehicleParams, config: IdentificationConf
     s["fx_wheel"] = (s["torque"] - s["brake"] * s["sgn"] - p.jw * s["omega_dot"]) / p.rw
     drive = {"fwd": [2, 3], "rwd": [0, 1], "awd": [0, 1, 2, 3]}[p.drive]
     s["u"] = np.mean(s["omega"][:, drive], axis=1) * p.rw
+    s["ax_gate"], s["ay_gate"] = s["ax"], s["ay"]
+    if config.gate_wheels:
+        # 0.3 s low-pass: the encoders' quantisation makes the wheel acceleration noisy
+        s["ax_gate"] = lfilter([1 - math.exp(-dt / 0.3)], [1.0, -math.exp(-dt / 0.3)],
+                               np.mean(s["omega_dot"][:, drive], axis=1) * p.rw)
+        s["ay_gate"] = s["r"] * s["u"]
     s["dt"] = dt
     s["t_freeze"] = float(t_freeze)
     return s
 
 
 def _identify_mass(s: dict, p: VehicleParams, config: IdentificationConfig, notes: list,
-                   samples: dict) -> tuple[float, float]:
+                   samples: dict, sds: dict | None = None) -> tuple[float, float]:
     """D1: (m [kg], F_res [N]), the belief and 0 where not identified."""
     u = s["u"]
-    straight = s["valid"] & (np.abs(s["delta"]) < 3e-3) & (np.abs(s["ay"]) < 0.3)
+    straight = s["valid"] & (np.abs(s["delta"]) < 3e-3) & (np.abs(s["ay_gate"]) < 0.3)
     straight &= (np.abs(s["r"]) < 0.02) & (u > 1.0)
     y1 = s["fx_wheel"].sum(axis=1) - 0.5 * p.rho_air * p.cda * u * u
     phi1 = np.column_stack([s["ax"] + p.f_roll * G, np.ones_like(u)])
@@ -304,7 +351,8 @@ def _identify_mass(s: dict, p: VehicleParams, config: IdentificationConfig, note
     th, note = _scalar_fit("mass", "kg", "N", y1, phi1, straight, [p.m, 0.0],
                            np.diag([500.0**2, 200.0**2]), config.sigma_mass, s["dt"], p.m,
                            config.max_sd, config.max_change,
-                           "not excited: needs straight running at two or more a_x levels")
+                           "not excited: needs straight running at two or more a_x levels",
+                           config.hac, sds, "m", config.torque_gain_sd * p.m)
     if note:
         notes.append(note)
         return p.m, 0.0
@@ -350,22 +398,25 @@ def _lateral_pass(s, p, m_hat, lf_try, y2, lin, lat, config):
                        np.eye(nth) * P0_LATERAL * np.array([1, 1, 1, 1e6, 1e6][:nth]),
                        config.sigma_lat, dt)
     k_lat, res_lat, _ = residual_scale(y2, phi2, lin, th, config.sigma_lat)
-    return th, cov, k_lat, res_lat, lag_f, lag_r
+    return th, cov, k_lat, res_lat, lag_f, lag_r, phi2
 
 
-def _identify_lateral(s, p, m_hat, fx, config, notes, samples) -> _Lateral:
+def _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds=None) -> _Lateral:
     """D2: Lf, Cf, Cr (and the cubic terms) with sideslip from leaky integration."""
     dt, leak, big_l = s["dt"], config.leak_s, p.wheelbase
     u_safe = np.maximum(s["u"], 1.0)
-    beta = _leaky_integral(s["ay"] - s["r"] * s["u"], dt, leak) / u_safe
+    hp = _highpass2 if config.offsets_highpass else _highpass
+    vy = _leaky_integral(s["ay"] - s["r"] * s["u"], dt, leak)
+    beta = (_highpass2(vy, dt, leak, 0.0) if config.offsets_highpass else vy) / u_safe
     # linear range and pure cornering (no braking or traction transients)
-    lin = s["valid"] & (np.abs(s["ay"]) < 3.0) & (s["u"] > 10.0) & (np.abs(s["ax"]) < 0.5)
+    lin = s["valid"] & (np.abs(s["ay_gate"]) < config.ay_max_lateral) & (s["u"] > 10.0)
+    lin &= np.abs(s["ax_gate"]) < 0.5
     delta = s["delta"]
     # the leak acts on beta; the same high-pass on every other term keeps the relation exact
-    y2 = _highpass(m_hat * s["ay"] - (fx[:, 0] + fx[:, 1]) * np.sin(delta), dt, leak)
+    y2 = hp(m_hat * s["ay"] - (fx[:, 0] + fx[:, 1]) * np.sin(delta), dt, leak)
     lat = _Lateral(lf=p.lf, cf=float("nan"), cr=float("nan"), ef=0.0, er=0.0,
-                   delta_h=_highpass(delta, dt, leak), beta=beta,
-                   rho=_highpass(s["r"] / u_safe, dt, leak), lin=lin, lag_f=None, lag_r=None,
+                   delta_h=hp(delta, dt, leak), beta=beta,
+                   rho=hp(s["r"] / u_safe, dt, leak), lin=lin, lag_f=None, lag_r=None,
                    u_safe=u_safe)
     samples["lateral"] = int((lin & (np.abs(delta) > 1e-3)).sum())
     if samples["lateral"] < config.min_samples:
@@ -374,9 +425,9 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples) -> _Lateral:
     # the relaxation lengths depend on the static loads (m, Lf): passes from the believed Lf
     lf_try = p.lf
     for _ in range(6 if config.saturation else 3):
-        th, cov, k_lat, res_lat, lat.lag_f, lat.lag_r = _lateral_pass(s, p, m_hat, lf_try, y2,
-                                                                        lin, lat, config)
-        cov = cov[:3, :3] * max(k_lat, 1.0) ** 2
+        th, cov0, k_lat, res_lat, lat.lag_f, lat.lag_r, phi2 = _lateral_pass(
+            s, p, m_hat, lf_try, y2, lin, lat, config)
+        cov = cov0[:3, :3] * max(k_lat, 1.0) ** 2
         cf, cr, d = (float(v) for v in th[:3])
         lat.ef, lat.er = (float(th[3]), float(th[4])) if th.shape[0] == 5 else (0.0, 0.0)
         lf_try = (d + cr * big_l) / (cf + cr) if cf + cr > 0 else float("nan")
@@ -385,6 +436,12 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples) -> _Lateral:
     lat.cf, lat.cr = cf, cr
     grad = np.array([-lf_try, big_l - lf_try, 1.0]) / (cf + cr)
     sd_lf = math.sqrt(max(float(grad @ cov @ grad), 0.0))
+    if config.hac:
+        v_hac = hac_covariance(y2, phi2, lin, th)[:3, :3]
+        sd_lf = math.sqrt(max(float(grad @ cov0[:3, :3] @ grad), float(grad @ v_hac @ grad),
+                              0.0))
+    if sds is not None:
+        sds["lf"] = sd_lf
     why = (f"residual rms {res_lat:.0f} N vs sigma {config.sigma_lat:.0f} N"
            if k_lat > 1 else "not excited: needs steering with two or more "
            "frequencies in the linear range")
@@ -400,11 +457,15 @@ def _identify_lateral(s, p, m_hat, fx, config, notes, samples) -> _Lateral:
     return lat
 
 
-def _identify_yaw(s, p, fx, lat, config, notes, samples) -> float:
+def _identify_yaw(s, p, fx, lat, config, notes, samples, sds=None) -> float:
     """D3: Iz [kg m^2] from D2's lateral model (the belief where not identified)."""
     if not math.isfinite(lat.cf) or any(n.startswith("Lf") for n in notes):
         samples["yaw"] = 0
         notes.append("Iz: needs the lateral model of D2, believed value kept")
+        return p.iz
+    if config.hac and any(n.startswith("mass") for n in notes):
+        samples["yaw"] = 0  # D2's axle forces scale with m: Iz would carry the mass error
+        notes.append("Iz: needs the identified mass, believed value kept")
         return p.iz
     dt, leak = s["dt"], config.leak_s
     lf_hat = lat.lf
@@ -417,12 +478,14 @@ def _identify_yaw(s, p, fx, lat, config, notes, samples) -> float:
     c, sn = np.cos(s["delta"]), np.sin(s["delta"])
     mx = (0.5 * p.tf * (fx[:, 1] - fx[:, 0]) * c + 0.5 * p.tr * (fx[:, 3] - fx[:, 2])
           + lf_hat * (fx[:, 0] + fx[:, 1]) * sn)
-    y3 = lf_hat * fyf - lr_hat * fyr + _highpass(mx, dt, leak)
+    hp = _highpass2 if config.offsets_highpass else _highpass
+    y3 = lf_hat * fyf - lr_hat * fyr + hp(mx, dt, leak)
     samples["yaw"] = samples["lateral"]
-    phi3 = _highpass(s["r_dot"], dt, leak)[:, None]
+    phi3 = hp(s["r_dot"], dt, leak)[:, None]
     th, note = _scalar_fit("Iz", "kg m^2", "N m", y3, phi3, lat.lin, [p.iz],
                            np.array([[(0.5 * p.iz) ** 2]]), config.sigma_yaw, dt, p.iz,
-                           config.max_sd_iz, config.max_change, "not excited")
+                           config.max_sd_iz, config.max_change, "not excited", config.hac,
+                           sds, "iz")
     if note:
         notes.append(note)
         return p.iz
@@ -456,21 +519,28 @@ def identify_parameters(df: pd.DataFrame, vehicle: VehicleParams,
     """
     config = config or IdentificationConfig()
     check_channels(df)
-    s = _window(df, vehicle, config)
+    return _identify_signals(_window(df, vehicle, config), vehicle, config)
+
+
+def _identify_signals(s: dict, p: VehicleParams,
+                      config: IdentificationConfig) -> IdentifiedParameters:
+    """D1, D2, D3 on the conditioned signals ``s`` of :func:`_window` (all of them used)."""
     notes: list[str] = []
     samples: dict[str, int] = {}
-    p = vehicle
-    m_hat, f_res = _identify_mass(s, p, config, notes, samples)
+    sds: dict[str, float] = {}
+    if config.offsets_highpass:
+        s = _straight_offsets(s)
+    m_hat, f_res = _identify_mass(s, p, config, notes, samples, sds)
     # Fx with rolling resistance (loads with the identified mass)
     fz = wheel_loads(dataclasses.replace(p, m=m_hat), s["ax"], s["ay"], fz_min=0.0)
     fx = s["fx_wheel"] - p.f_roll * fz * s["sgn"]
-    lat = _identify_lateral(s, p, m_hat, fx, config, notes, samples)
-    iz_hat = _identify_yaw(s, p, fx, lat, config, notes, samples)
+    lat = _identify_lateral(s, p, m_hat, fx, config, notes, samples, sds)
+    iz_hat = _identify_yaw(s, p, fx, lat, config, notes, samples, sds)
     lf_hat = lat.lf
     ident = dataclasses.replace(p, m=m_hat, iz=iz_hat, lf=lf_hat, lr=p.wheelbase - lf_hat)
     return IdentifiedParameters(m=m_hat, iz=iz_hat, lf=lf_hat, cf=lat.cf, cr=lat.cr,
                                 f_res=f_res, t_freeze=s["t_freeze"], vehicle=ident,
-                                samples=samples, notes=tuple(notes))
+                                samples=samples, notes=tuple(notes), sd=sds)
 
 
 def relaxation_lengths(p: VehicleParams) -> tuple[float, float]:
@@ -522,16 +592,3 @@ def _lag_run(a: np.ndarray, x: np.ndarray) -> np.ndarray:
         acc = a[k] * acc + (1.0 - a[k]) * x[k]
         out[k] = acc
     return out
-
-
-def _leaky_integral(x: np.ndarray, dt: float, tau: float) -> np.ndarray:
-    """y' = x - y/tau, y(0) = 0: 1/(s + 1/tau), bilinear (trapezoidal) discretisation."""
-    b, a = bilinear([1.0], [1.0, 1.0 / tau], fs=1.0 / dt)
-    return lfilter(b, a, np.nan_to_num(x))
-
-
-def _highpass(x: np.ndarray, dt: float, tau: float) -> np.ndarray:
-    """s/(s + 1/tau), bilinear: the leak of :func:`_leaky_integral` applied to a signal, so that
-    the regression keeps its form with the leaky sideslip (H beta = leaky integral of beta')."""
-    b, a = bilinear([1.0, 0.0], [1.0, 1.0 / tau], fs=1.0 / dt)
-    return lfilter(b, a, np.nan_to_num(x))
