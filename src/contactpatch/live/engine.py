@@ -54,7 +54,8 @@ from contactpatch.errors import InputError
 from contactpatch.estimators.forces import DEFAULT_CONFIG as FORCE_DEFAULT
 from contactpatch.estimators.forces import REQUIRED as FORCE_REQUIRED
 from contactpatch.estimators.forces import ForceEstimator
-from contactpatch.estimators.speed import SpeedConfig, SpeedEstimator
+from contactpatch.estimators.speed import SpeedEstimator
+from contactpatch.estimators.speed import config_for_log as speed_config_for_log
 from contactpatch.live.decode import LiveDecoder
 from contactpatch.live.friction import OnlineFriction
 from contactpatch.live.loop import LiveError, LoopMixin
@@ -235,8 +236,9 @@ class LiveEngine(LoopMixin):
         c = self.config
         self._speed = self._force = self._friction = None
         if "speed" in self.what:
-            self._speed = SpeedEstimator(self.vehicle, SpeedConfig(
-                compensate_attitude=c.compensate), dt=self.dt, has_ax="ax" in self._col)
+            # the offline tuning for the same sensors (production: the ABS mode, docs/speed_abs.md)
+            self._speed = SpeedEstimator(self.vehicle, speed_config_for_log(
+                None, self.vehicle, c.compensate), dt=self.dt, has_ax="ax" in self._col)
         if "forces" in self.what:
             cfg = dataclasses.replace(FORCE_DEFAULT, compensate_attitude=True,
                                       learn_offsets=True) if c.compensate else FORCE_DEFAULT
