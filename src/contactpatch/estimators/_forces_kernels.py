@@ -24,6 +24,15 @@ import numpy as np
 from contactpatch._jit import formula, kernel
 from contactpatch.conventions import G
 from contactpatch.estimators._conditioning import CCFG, CST, RAW, SIG, compensate, condition
+from contactpatch.estimators._forces_trust import (
+    ALARM,
+    NPAR,
+    TRUST,
+    TYRE,
+    param_sd2,
+    parity,
+    split_axle,
+)
 from contactpatch.estimators._layout import layout
 from contactpatch.estimators.rls import PRM, rls_step
 from contactpatch.estimators.svf import SVF_STATE
@@ -41,23 +50,28 @@ A = layout("A", ("fx", 4), ("fy_axle", 2), ("fres", 1), module=__name__)
 """The unknowns [N]: Fx per wheel, axle lateral forces front and rear, F_res (7th, optional)."""
 
 CFG = layout("CFG", ("veh", VEH.SIZE), ("prm", PRM.SIZE), ("sd_alpha", 1), ("filter_all", 1),
-             ("n", 1), ("method", 1), ("svf", RAW.SIZE * 8), ("comp", CCFG.SIZE), module=__name__)
+             ("n", 1), ("method", 1), ("svf", RAW.SIZE * 8), ("comp", CCFG.SIZE),
+             ("psd", NPAR), ("alarm", ALARM.SIZE), ("tyre", TYRE.SIZE), module=__name__)
 """Parameter vector: vehicle, RLS parameters, EWMA weight of the residual statistics, the
 filter_all flag, the number of unknowns, the method (0 RLS, 1 LS), SVF coefficients (16 x 8),
-the compensations (:data:`contactpatch.estimators._conditioning.CCFG`)."""
+the compensations (:data:`contactpatch.estimators._conditioning.CCFG`), the relative sds of
+the believed parameters, the consistency test and the believed tyre
+(:mod:`contactpatch.estimators._forces_trust`)."""
 
 STATE = layout("STATE", ("svf", RAW.SIZE * SVF_STATE), ("hold", RAW.SIZE), ("res_var", ROW.SIZE),
                ("res_cov", ROW.SIZE), ("res_last", ROW.SIZE), ("a", A.SIZE),
-               ("p", A.SIZE * A.SIZE), ("comp", CST.SIZE), module=__name__)
+               ("p", A.SIZE * A.SIZE), ("comp", CST.SIZE), ("trust", TRUST.SIZE),
+               module=__name__)
 """State vector: SVF states (16 x 4), last valid raw values, per row the running mean of the
 squared a-priori residual, of its lag-1 product and the last residual; the estimate a and P
 (row-major n x n in the first n * n entries); the compensations' state (learnt offsets,
-:data:`contactpatch.estimators._conditioning.CST`)."""
+:data:`contactpatch.estimators._conditioning.CST`); the trust terms' state (layout TRUST)."""
 
 OUT = layout("OUT", ("a", A.SIZE), ("sd", A.SIZE), ("fz", 4), ("fy", 4), ("lam", 1),
-             ("ok", 1), module=__name__)
-"""Output row: estimate (unknowns beyond n are 0), its sd, loads Fz, wheel Fy, lambda [1/s],
-1.0 where the update was done."""
+             ("ok", 1), ("sd_noise", A.SIZE), ("nis", 1), ("consistent", 1), module=__name__)
+"""Output row: estimate (unknowns beyond n are 0), its sd (noise and parameters), loads Fz,
+wheel Fy, lambda [1/s], 1.0 where the update was done, the noise-driven part of the sd, the
+windowed NIS of the consistency test [-] and 1.0 while it holds."""
 
 METHOD_RLS = 0
 METHOD_LS = 1
@@ -177,7 +191,7 @@ def _p_times_row(pf, w, r, i, n, n_dense):
 
 @formula
 def _sandwich_sd(pf, w, state, lam, dt, method, sd, var, pw, n, n_dense):
-    """Noise-driven sd of a: ``sd_i^2 = dt/(2 lam) sum_r var_r (P w_r)_i^2`` (RLS; var_r the
+    """Noise-driven variance of a into sd: ``dt/(2 lam) sum_r var_r (P w_r)_i^2`` (RLS; var_r the
     residual EWMA times the AR(1) factor (1 + rho)/(1 - rho)), or ``sum_r var_r (P w_r)_i^2``
     with the LS covariance in P (docs/notes/forces.md: why the AR(1) factor)."""
     for r in range(ROW.SIZE):
@@ -193,27 +207,61 @@ def _sandwich_sd(pf, w, state, lam, dt, method, sd, var, pw, n, n_dense):
         acc = 0.0
         for r in range(ROW.SIZE):
             acc += var[r] * pw[r, i] * pw[r, i]
-        sd[i] = math.sqrt(acc * scale)
+        sd[i] = acc * scale
 
 
 @formula
-def _write_row(out, k, a, sd, fz, lam, ok, n):
-    """Output row k (layout OUT): a, sd, fz, the axle Fy split by the estimated loads, lambda."""
+def _write_row(out, k, a, sd2, sdn2, fz, lam, ok, n, fy_share, nis, consistent):
+    """Output row k (layout OUT): a, its sd (from the variances sd2) and noise-driven sd (from
+    sdn2), fz, the axle Fy split by the left shares fy_share (2), lambda, the test."""
     for i in range(A.SIZE):
         out[k, OUT.A + i] = a[i] if i < n else 0.0
-        out[k, OUT.SD + i] = sd[i] if i < n else 0.0
+        out[k, OUT.SD + i] = math.sqrt(sd2[i]) if i < n else 0.0
+        out[k, OUT.SD_NOISE + i] = math.sqrt(sdn2[i]) if i < n else 0.0
     for i in range(4):
         out[k, OUT.FZ + i] = fz[i]
     for axle in range(2):
-        fz_l = fz[2 * axle]
-        fz_sum = fz_l + fz[2 * axle + 1]
-        share = fz_l / fz_sum if fz_sum > 0 else 0.5
         fy_axle = a[A.FY_AXLE + axle]
-        fy_left = fy_axle * share
+        fy_left = fy_axle * fy_share[axle]
         out[k, OUT.FY + 2 * axle] = fy_left
         out[k, OUT.FY + 2 * axle + 1] = fy_axle - fy_left
     out[k, OUT.LAM] = lam
     out[k, OUT.OK] = 1.0 if ok else 0.0
+    out[k, OUT.NIS] = nis
+    out[k, OUT.CONSISTENT] = 1.0 if consistent else 0.0
+
+
+@kernel
+def _trust_terms(sig, w, a, pf, fz, veh, cfg, state, lam, method, sd2, sdn2, fy_share, work,
+                 n):
+    """The parameter-aware variance added to sd2 (sdn2 keeps the noise part), the left shares
+    of the axle lateral forces. work (23 + n): y_roll and its Lf change, tb, td (4 each),
+    dd (7), v (n)."""
+    rw, jw, fr = veh[VEH.RW], veh[VEH.JW], veh[VEH.F_ROLL]
+    dt = cfg[CFG.PRM + PRM.DT]
+    for i in range(n):
+        sdn2[i] = sd2[i]
+    # the static load moved per unit relative change of Lf: -/+ m g Lf / (2 L) front/rear
+    dfz_lf = veh[VEH.M] * G * veh[VEH.LF] / (2.0 * (veh[VEH.LF] + veh[VEH.LR]))
+    for i in range(4):
+        sgn = max(-1.0, min(1.0, sig[SIG.OMEGA + i] / SGN_BAND))
+        work[i] = fr * fz[i] * rw * sgn
+        work[4 + i] = fr * (dfz_lf if i >= 2 else -dfz_lf) * rw * sgn
+        work[8 + i] = sig[SIG.BRAKE + i] * sgn
+        work[12 + i] = sig[SIG.TORQUE + i]
+    if method == METHOD_RLS:
+        mu = math.exp(-max(lam, LAM_MIN_SD) * dt)
+        scale = dt / (1.0 - mu)
+    else:
+        scale = 1.0
+    st = state[STATE.TRUST:STATE.TRUST + TRUST.SIZE]
+    param_sd2(w, a, work[0:8], work[8:12], work[12:16], veh[VEH.M], veh[VEH.IZ], veh[VEH.LF],
+              jw, rw, pf, scale, cfg[CFG.PSD:CFG.PSD + NPAR], work[16:23], work[23:23 + n],
+              sd2, n)
+    tyre = cfg[CFG.TYRE:CFG.TYRE + TYRE.SIZE]
+    for axle in range(2):
+        fy_share[axle] = split_axle(tyre, a[A.FY_AXLE + axle], fz[2 * axle], fz[2 * axle + 1],
+                                    a[2 * axle], a[2 * axle + 1], st, axle)
 
 
 @kernel
@@ -274,6 +322,11 @@ def _forces_loop(raw, cfg, state, out, n, method, n_dense, refill_on_change):
     var = np.zeros(ROW.SIZE)
     pw = np.zeros((ROW.SIZE, n))
     sd = np.zeros(n)
+    sdn = np.zeros(n)
+    fy_share = np.zeros(2)
+    work = np.zeros(23 + n)
+    st = state[STATE.TRUST:STATE.TRUST + TRUST.SIZE]
+    alarm = cfg[CFG.ALARM:CFG.ALARM + ALARM.SIZE]
     _fill_w(w, 0.0, veh, n > A.FRES)
     delta_w = np.nan
     for k in range(raw.shape[0]):
@@ -293,7 +346,11 @@ def _forces_loop(raw, cfg, state, out, n, method, n_dense, refill_on_change):
                 ok = _ls_solve(w, y, a, pf)
                 lam = 1.0 / dt
         _sandwich_sd(pf, w, state, lam, dt, method, sd, var, pw, n, n_dense)
-        _write_row(out, k, a, sd, fz, lam, ok, n)
+        _trust_terms(sig, w, a, pf, fz, veh, cfg, state, lam, method, sd, sdn, fy_share, work,
+                     n)
+        nis, consistent = parity(w, y, veh[VEH.M], veh[VEH.LF], veh[VEH.LR], veh[VEH.IZ],
+                                 veh[VEH.JW], veh[VEH.RW], st, alarm, ok and n < A.FRES + 1)
+        _write_row(out, k, a, sd, sdn, fz, lam, ok, n, fy_share, nis, consistent)
 
 
 @kernel

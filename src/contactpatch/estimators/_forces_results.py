@@ -88,13 +88,21 @@ class ForceResult:
     fres : numpy.ndarray, shape (N,) [N], or None
         F_res (positive retarding) with ``fres=True``.
     fx_sd : numpy.ndarray, shape (N, 4) [N]
-        Approximate 1-sigma of fx, noise-driven part only.
+        Approximate 1-sigma of fx: the noise-driven part and the believed parameters'.
     fy_axle_sd : numpy.ndarray, shape (N, 2) [N]
         The same for fy_axle.
     lam : numpy.ndarray, shape (N,) [1/s]
         Forgetting rate.
     valid : numpy.ndarray of bool, shape (N,)
         False where the update was skipped (a non-finite channel).
+    nis : numpy.ndarray, shape (N,) [-]
+        Windowed normalised innovation of the consistency test (0 with F_res).
+    consistent : numpy.ndarray of bool, shape (N,)
+        False while the test says the model does not explain the sensors.
+    fx_sd_noise : numpy.ndarray, shape (N, 4) [N]
+        The noise-driven part of fx_sd (fx_sd also holds the parameter part).
+    fy_axle_sd_noise : numpy.ndarray, shape (N, 2) [N]
+        The same for fy_axle_sd.
     state : ForceState or None
         The state after the last sample (None for one streaming sample).
     """
@@ -108,6 +116,10 @@ class ForceResult:
     fy_axle_sd: np.ndarray
     lam: np.ndarray
     valid: np.ndarray
+    nis: np.ndarray
+    consistent: np.ndarray
+    fx_sd_noise: np.ndarray
+    fy_axle_sd_noise: np.ndarray
     state: ForceState | None = None
 
     def to_frame(self, index=None) -> pd.DataFrame:
@@ -122,8 +134,9 @@ class ForceResult:
         -------
         pandas.DataFrame
             ``est_fx_<w>``, ``est_fy_front``, ``est_fy_rear``, ``est_fy_<w>``, ``est_fz_<w>`` [N],
-            their ``_sd`` columns [N] (per-wheel Fy: the axle sd times the share), and
-            ``est_forces_valid``.
+            their ``_sd`` columns [N] (per-wheel Fy: the axle sd times the share, and the
+            split's own uncertainty :data:`SPLIT_SD` of the axle force), ``est_forces_valid``,
+            ``est_forces_nis`` [-] and ``est_forces_consistent``.
         """
         cols: dict[str, np.ndarray] = {}
         for i, wname in enumerate(WHEELS):
@@ -137,10 +150,13 @@ class ForceResult:
         share = self.fy / np.where(axle == 0, 1.0, axle)
         for i, wname in enumerate(WHEELS):
             cols[f"est_fy_{wname}"] = self.fy[:, i]
-            cols[f"est_fy_{wname}_sd"] = np.abs(share[:, i]) * self.fy_axle_sd[:, i // 2]
+            cols[f"est_fy_{wname}_sd"] = np.hypot(share[:, i] * self.fy_axle_sd[:, i // 2],
+                                                  SPLIT_SD * axle[:, i])
         for i, wname in enumerate(WHEELS):
             cols[f"est_fz_{wname}"] = self.fz[:, i]
         cols["est_forces_valid"] = self.valid
+        cols["est_forces_nis"] = self.nis
+        cols["est_forces_consistent"] = self.consistent
         return pd.DataFrame(cols, index=index)
 
 
@@ -155,6 +171,14 @@ _FZ = span(_k.OUT, "fz")
 _FY = span(_k.OUT, "fy")
 _LAM = int(_k.OUT.LAM)
 _OK = int(_k.OUT.OK)
+_NIS = int(_k.OUT.NIS)
+_CONS = int(_k.OUT.CONSISTENT)
+_FX_SDN = slice(_k.OUT.SD_NOISE + _k.A.FX, _k.OUT.SD_NOISE + _k.A.FX + 4)
+_FY_AXLE_SDN = slice(_k.OUT.SD_NOISE + _k.A.FY_AXLE, _k.OUT.SD_NOISE + _k.A.FY_AXLE + 2)
+
+SPLIT_SD = 0.03
+"""Relative sd [-] of the per-wheel lateral split, as a share of the axle force (the tyre-curve
+split's error on the seed manoeuvres: docs/forces.md)."""
 
 
 def _result(out: np.ndarray, fres: bool, state: ForceState | None) -> ForceResult:
@@ -162,7 +186,9 @@ def _result(out: np.ndarray, fres: bool, state: ForceState | None) -> ForceResul
     return ForceResult(fx=out[:, _FX], fy_axle=out[:, _FY_AXLE], fy=out[:, _FY], fz=out[:, _FZ],
                        fres=out[:, _FRES] if fres else None, fx_sd=out[:, _FX_SD],
                        fy_axle_sd=out[:, _FY_AXLE_SD], lam=out[:, _LAM],
-                       valid=out[:, _OK] != 0.0, state=state)
+                       valid=out[:, _OK] != 0.0, nis=out[:, _NIS],
+                       consistent=out[:, _CONS] != 0.0, fx_sd_noise=out[:, _FX_SDN],
+                       fy_axle_sd_noise=out[:, _FY_AXLE_SDN], state=state)
 
 
 class ForceSample:
@@ -198,6 +224,9 @@ class ForceSample:
     fy_axle_sd = property(lambda self: self._row[_FY_AXLE_SD], doc="(2,) [N] 1-sigma")
     lam = property(lambda self: float(self._row[_LAM]), doc="[1/s] forgetting rate")
     valid = property(lambda self: bool(self._row[_OK] != 0.0), doc="update done")
+    nis = property(lambda self: float(self._row[_NIS]), doc="[-] windowed NIS")
+    consistent = property(lambda self: bool(self._row[_CONS] != 0.0),
+                          doc="the consistency test holds")
 
     def __repr__(self) -> str:
         def fmt(x):

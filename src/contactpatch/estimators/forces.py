@@ -36,6 +36,7 @@ docs/notes/forces.md. The kernels are in :mod:`contactpatch.estimators._forces_k
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
 from dataclasses import dataclass
@@ -45,6 +46,7 @@ import pandas as pd
 
 from contactpatch.errors import InputError
 from contactpatch.estimators import _forces_kernels as _k
+from contactpatch.estimators import _forces_trust as _t
 from contactpatch.estimators._conditioning import (
     RAW,
     RAW_CHANNELS,
@@ -75,7 +77,7 @@ from contactpatch.vehicle.params import VehicleParams, load_vehicle
 
 __all__ = ["ForceConfig", "ForceEstimator", "ForceResult", "ForceSample", "ForceState",
            "estimate_forces", "check_channels", "regressor", "vertical_loads", "DEFAULT_CONFIG",
-           "P0_PUBLISHED", "REQUIRED", "production_log"]
+           "P0_PUBLISHED", "PARAM_SD", "PARAM_SD_IDENTIFIED", "REQUIRED", "production_log"]
 
 P0_PUBLISHED = 1000.0 * np.array([5.0, 5.0, 5.0, 5.0, 5e4, 5e4, 1e4])
 """The paper's printed P(0) diagonal [K]; the 7th entry is used only with ``fres=True``."""
@@ -87,6 +89,19 @@ AUTO_MIN_HZ = 2.0
 """Cut-off [Hz] of the wheel filters before the automatic choice (safe whatever the noise)."""
 
 _METHODS = ("vef", "fixed", "ls", "vef-freeze")
+
+PARAM_SD = {"m": 0.05, "iz": 0.035, "lf": 0.035, "rw": 0.01, "brake_gain": 0.10,
+            "drive_gain": 0.025}
+"""Default relative sds [-] of the believed parameters (docs/forces.md, "Parameter-aware sd"):
+[K]'s robustness errors (m +10 %, Iz +7 %, Lf +7 %) read as 2 sigma; the rolling radius 1 %
+(wear, pressure); the brake-torque gain 10 % and the drive torque 2.5 % (docs/sensors.md's
++-10 % pressure model and +-5 % engine estimate read as 2 sigma, the brake rounded up for the
+pad friction)."""
+
+PARAM_SD_IDENTIFIED = {"m": 0.02, "iz": 0.03, "lf": 0.02}
+"""Relative sds [-] of identified parameters: the identification's acceptance bounds
+(``IdentificationConfig.max_sd``, ``max_sd_iz``; Lf's bound is 2 % of the wheelbase, used here
+as 2 % of Lf, conservative since Lf < L)."""
 _RLS_MODE = {"vef": "vef", "fixed": "fixed", "ls": "vef", "vef-freeze": "vef-freeze"}
 
 
@@ -139,6 +154,22 @@ class ForceConfig:
         Time constant of the learnt yaw-rate and ay offsets.
     tau_offset_ax : float [s]
         Time constant of the learnt ax offset.
+    param_sd : dict of str to float [-], or None
+        Relative sds of the believed parameters (keys of :data:`PARAM_SD`; missing keys 0);
+        their first-order effect ``J_p Sigma_p J_p^T`` is added to every ``_sd``. None: the
+        defaults :data:`PARAM_SD`; ``{}``: the noise-driven sd only.
+    split : {"tyre", "load"}
+        Split of the axle lateral forces between the wheels: at a common slip angle on the
+        believed tyre's curve (default), or in the ratio of the loads (the seed's method).
+    alarm_tol : float [-]
+        Consistency test: the relative mismatch of the longitudinal balance tolerated (model
+        error allowance), as a share of sum |Fx|.
+    alarm_floor : float [N]
+        Its absolute allowance (noise and drag changes).
+    alarm_threshold : float [-]
+        Windowed NIS above which ``consistent`` is False.
+    alarm_window : float [s]
+        Time constant of the NIS window.
 
     Raises
     ------
@@ -163,11 +194,32 @@ class ForceConfig:
     learn_offsets: bool = False
     tau_offset: float = TAU_OFFSET
     tau_offset_ax: float = TAU_OFFSET_AX
+    param_sd: dict | None = None
+    split: str = "tyre"
+    alarm_tol: float = 0.04
+    alarm_floor: float = 150.0
+    alarm_threshold: float = 9.0
+    alarm_window: float = 0.2
 
     def __post_init__(self):
         if self.method not in _METHODS:
             raise InputError(f"force estimator method '{self.method}'; choose "
                              f"{', '.join(_METHODS)}", channel="method")
+        if self.split not in ("tyre", "load"):
+            raise InputError(f"lateral split '{self.split}'; choose tyre, load",
+                             channel="split")
+        for key, val in (self.param_sd or {}).items():
+            if key not in _t.PAR_NAMES or not (val >= 0.0 and math.isfinite(val)):
+                raise InputError(f"parameter sd {key}={val}; keys {', '.join(_t.PAR_NAMES)}, "
+                                 "values >= 0 (relative, 0.05 = 5 %)", channel="param_sd")
+
+    def __hash__(self):
+        return hash((self.method, self.split, tuple(sorted((self.param_sd or {}).items()))))
+
+    def psd_vector(self) -> np.ndarray:
+        """Relative sds [-] in the order of ``_forces_trust.PAR_NAMES``."""
+        psd = PARAM_SD if self.param_sd is None else self.param_sd
+        return np.array([float(psd.get(k, 0.0)) for k in _t.PAR_NAMES])
 
     @property
     def n_unknowns(self) -> int:
@@ -240,6 +292,8 @@ class ForceEstimator:
         self._cfg[_k.CFG.N] = n
         method = _k.METHOD_LS if config.method == "ls" else _k.METHOD_RLS
         self._cfg[_k.CFG.METHOD] = method
+        self._cfg[span(_k.CFG, "psd")] = config.psd_vector()
+        self._cfg[span(_k.CFG, "alarm")] = _alarm_vector(config, self._dt)
         # the default problem (six unknowns, RLS) runs the specialised kernel
         self._fast = n == 6 and method == _k.METHOD_RLS
         self._row = np.empty((1, RAW.SIZE))
@@ -295,6 +349,8 @@ class ForceEstimator:
         """
         self._vehicle = vehicle
         self._cfg[span(_k.CFG, "veh")] = _k.vehicle_vector(vehicle)
+        tyre = _tyre_vector(vehicle) if self._config.split == "tyre" else None
+        self._cfg[span(_k.CFG, "tyre")] = tyre if tyre is not None else 0.0
 
     def _set_filters(self) -> None:
         c = self._config
@@ -429,6 +485,60 @@ def estimate_forces(df: pd.DataFrame, vehicle: VehicleParams | None = None,
     est.set_vehicle(switch[1])
     second = est._run(raw[k:])
     return _concat(first, second)
+
+
+ALARM_TAU_Z = 0.1
+"""Time constant [s] of the consistency test's residual low-pass."""
+ALARM_TAU_SLOW = 5.0
+"""Time constant [s] of its learnt offset (aero drag, grade, accelerometer offset)."""
+ALARM_AX_GATE = 1.0
+"""|a_x| [m/s^2] below which that offset learns (a mass error shows only under a_x)."""
+
+
+def _alarm_vector(config: ForceConfig, dt: float) -> np.ndarray:
+    v = np.zeros(_t.ALARM.SIZE)
+    v[_t.ALARM.ALPHA_Z] = 1.0 - math.exp(-dt / ALARM_TAU_Z)
+    v[_t.ALARM.ALPHA_W] = 1.0 - math.exp(-dt / config.alarm_window)
+    v[_t.ALARM.TAU_SLOW] = 1.0 - math.exp(-dt / ALARM_TAU_SLOW)
+    v[_t.ALARM.FLOOR] = config.alarm_floor
+    v[_t.ALARM.TOL] = config.alarm_tol
+    v[_t.ALARM.AX_GATE] = ALARM_AX_GATE
+    v[_t.ALARM.THRESHOLD] = config.alarm_threshold
+    return v
+
+
+@functools.lru_cache(maxsize=16)
+def _tyre_cached(path: str, overrides: tuple) -> np.ndarray | None:
+    from contactpatch.tyre.magic_formula import load_tyre
+
+    try:
+        tyre = load_tyre(path, overrides=dict(overrides), zero_shifts=True)
+    except (InputError, OSError, ValueError, KeyError):
+        return None
+    c = tyre.coefficient
+    v = np.zeros(_t.TYRE.SIZE)
+    v[_t.TYRE.FZ0] = c("LFZO") * tyre.fnomin
+    lmuy = c("LMUY")
+    v[_t.TYRE.PCY1] = c("PCY1")
+    v[_t.TYRE.PDY1] = c("PDY1") * lmuy
+    v[_t.TYRE.PDY2] = c("PDY2") * lmuy
+    v[_t.TYRE.PEY1] = c("PEY1")
+    v[_t.TYRE.PEY2] = c("PEY2")
+    v[_t.TYRE.PKY1] = abs(c("PKY1"))
+    v[_t.TYRE.PKY2] = c("PKY2")
+    v[_t.TYRE.PDX1] = c("PDX1") * c("LMUX")
+    v[_t.TYRE.PDX2] = c("PDX2") * c("LMUX")
+    v[_t.TYRE.ON] = 1.0
+    if not np.all(np.isfinite(v)) or v[_t.TYRE.PKY2] == 0.0 or v[_t.TYRE.PCY1] == 0.0:
+        return None
+    v.flags.writeable = False
+    return v
+
+
+def _tyre_vector(vehicle: VehicleParams) -> np.ndarray | None:
+    """The believed tyre's lateral curve (layout ``_forces_trust.TYRE``), None if unreadable
+    (the split then falls back to the loads)."""
+    return _tyre_cached(str(vehicle.tyre_file), tuple(vehicle.tyre_overrides))
 
 
 def regressor(delta: float, p: VehicleParams, fres: bool = False) -> np.ndarray:

@@ -1,0 +1,217 @@
+"""Kernels of the force estimator's trust terms (:mod:`contactpatch.estimators.forces`).
+
+Three per-sample pieces beside the VEF-RLS update of :mod:`._forces_kernels` (docs/forces.md):
+
+* :func:`param_sd2` -- the parameter-aware variance ``J_p Sigma_p J_p^T`` (docs/methods.md
+  §B4): the first-order sensitivity of the least-squares solution to a relative change of each
+  believed parameter p, ``da/dp = (W^T W)^-1 W^T (dy/dp - dW/dp a)``, with ``(W^T W)^-1`` read
+  from the RLS gain (at the equilibrium of the discrete law ``P^-1 = dt W^T W / (1 - mu)``,
+  docs/methods.md §C) or the LS inverse; Sigma_p diagonal (relative sds of m, Iz, Lf, R_w,
+  the brake-torque gain and the drive-torque gain).
+* :func:`parity` -- the redundant row as a consistency test: the left null vector
+  ``u = (c L, s L_r, s I_z/m)`` of the lateral columns of W, applied to the outputs after the
+  wheel rows' Fx, gives a force residual z [N] that does not depend on the unknowns (at
+  delta = 0: ``z = m a_x - sum Fx``); it is low-passed, a slowly learnt offset (aero drag,
+  grade, accelerometer offset) is taken off while |a_x| is small, and the normalised
+  innovation ``nu^2 / S`` with ``S = floor^2 + (tol * sum|Fx|)^2`` is averaged over a window
+  (the windowed chi^2 of one degree of freedom).
+* :func:`split_axle` -- the axle lateral force split between its wheels at a common slip angle
+  on the believed tyre's pure-lateral Magic Formula curve (docs/methods.md §A) at each wheel's
+  estimated load, reduced by the wheel's use of its longitudinal grip; the slip angle is found
+  by a warm-started Newton iteration per sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+from contactpatch._jit import kernel
+from contactpatch.estimators._layout import layout
+
+NPAR = 6
+"""Parameters of the parameter-aware sd: m, Iz, Lf, R_w, brake gain, drive gain."""
+
+PAR_NAMES = ("m", "iz", "lf", "rw", "brake_gain", "drive_gain")
+"""Their names (``--param-sd`` keys)."""
+
+TYRE = layout("TYRE", ("fz0", 1), ("pcy1", 1), ("pdy1", 1), ("pdy2", 1), ("pey1", 1),
+              ("pey2", 1), ("pky1", 1), ("pky2", 1), ("pdx1", 1), ("pdx2", 1), ("on", 1),
+              module=__name__)
+"""The believed tyre's lateral curve: F'z0 = LFZO FNOMIN [N], the MF coefficients [-] (PKY1
+as |PKY1|), PDX1, PDX2 for the longitudinal peak, and 1.0 when the split uses the tyre."""
+
+ALARM = layout("ALARM", ("alpha_z", 1), ("alpha_w", 1), ("tau_slow", 1), ("floor", 1),
+               ("tol", 1), ("ax_gate", 1), ("threshold", 1), module=__name__)
+"""Consistency test: EWMA weights of the residual low-pass and of the window, the offset's
+time constant [s], the noise floor [N], the relative tolerance [-], |a_x| below which the
+offset learns [m/s^2], the windowed-NIS threshold [-]."""
+
+TRUST = layout("TRUST", ("z_lp", 1), ("f_lp", 1), ("z_slow", 1), ("n_slow", 1), ("nis", 1),
+               ("alpha", 2), ("t", 1), module=__name__)
+"""Carried state: low-passed z [N] and sum|Fx| [N], the learnt offset [N] and its sample count,
+windowed NIS [-], the last slip angle per axle [rad], the samples seen."""
+
+SPLIT_ITER = 2
+"""Newton iterations per axle and sample (warm-started from the last sample's slip angle)."""
+GRIP_FLOOR = 0.05
+"""Smallest lateral grip share left by the longitudinal force (no division by 0)."""
+
+
+@kernel
+def param_sd2(w, a, y_roll, tb, td, veh_m, iz, lf, jw, rw, pf, scale, psd, dd, v, sd2, n):
+    """Add the parameter-aware variances to sd2 (n) [N^2].
+
+    w (7, n) the regressor, a (n) the estimate, y_roll/tb/td (4) the rolling-resistance,
+    brake and drive torques as used [N m] (brake with the sign of omega; y_roll[4 + i] the
+    change of wheel i's rolling-resistance torque per unit relative change of Lf), pf the RLS gain
+    (flat), scale dt/(1 - mu) (RLS) or 1 (LS), psd (6) the relative sds; dd (7), v (n)
+    workspaces. Rows 0..2 dense, rows 3..6 one entry each (the wheel rows)."""
+    wa0 = 0.0
+    wa1 = 0.0
+    wa2 = 0.0
+    for j in range(n):
+        wa0 += w[0, j] * a[j]
+        wa1 += w[1, j] * a[j]
+        wa2 += w[2, j] * a[j]
+    s = w[0, 4] * (-veh_m)  # = sin(delta) (row a_x, column Fy_f is -s/m)
+    c = w[1, 4] * veh_m
+    for k in range(NPAR):
+        sig = psd[k]
+        if sig == 0.0:
+            continue
+        for r in range(7):
+            dd[r] = 0.0
+        if k == 0:      # m: rows a_x, a_y scale 1/m; the rolling resistance scales with m
+            dd[0] = wa0
+            dd[1] = wa1
+            for i in range(4):
+                dd[3 + i] = -y_roll[i] / jw
+        elif k == 1:    # Iz: the yaw row scales 1/Iz
+            dd[2] = wa2
+        elif k == 2:    # Lf (Lr = L - Lf): the yaw row's lever arms, the static loads
+            dd[2] = -(lf / iz) * (s * (a[0] + a[1]) + c * a[4] + a[5])
+            for i in range(4):
+                dd[3 + i] = -y_roll[4 + i] / jw
+        elif k == 3:    # R_w: the wheel rows R/J and the rolling-resistance torque
+            for i in range(4):
+                dd[3 + i] = -y_roll[i] / jw - (rw / jw) * a[i]
+        elif k == 4:    # brake-torque gain
+            for i in range(4):
+                dd[3 + i] = -tb[i] / jw
+        else:           # drive-torque gain
+            for i in range(4):
+                dd[3 + i] = td[i] / jw
+        for i in range(n):
+            v[i] = w[0, i] * dd[0] + w[1, i] * dd[1] + w[2, i] * dd[2]
+        for i in range(4):
+            v[i] += w[3 + i, i] * dd[3 + i]
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += pf[n * i + j] * v[j]
+            x = acc * scale * sig
+            sd2[i] += x * x
+
+
+@kernel
+def parity(w, y, veh_m, lf, lr, iz, jw, rw, st, alarm, ok):
+    """One sample of the consistency test; returns (nis [-], consistent)."""
+    s = w[0, 4] * (-veh_m)
+    c = w[1, 4] * veh_m
+    big_l = lf + lr
+    fx_sum = 0.0
+    q0 = y[0]
+    q1 = y[1]
+    q2 = y[2]
+    for i in range(4):
+        fx = y[3 + i] * jw / rw
+        fx_sum += abs(fx)
+        q0 -= w[0, i] * fx
+        q1 -= w[1, i] * fx
+        q2 -= w[2, i] * fx
+    z = (veh_m / big_l) * (c * big_l * q0 + s * lr * q1 + s * (iz / veh_m) * q2)
+    if not (ok and math.isfinite(z)):
+        return st[TRUST.NIS], st[TRUST.NIS] <= alarm[ALARM.THRESHOLD]
+    st[TRUST.T] += 1.0
+    if st[TRUST.T] == 1.0:
+        st[TRUST.Z_LP] = z
+        st[TRUST.F_LP] = fx_sum
+    az = alarm[ALARM.ALPHA_Z]
+    st[TRUST.Z_LP] += az * (z - st[TRUST.Z_LP])
+    st[TRUST.F_LP] += az * (fx_sum - st[TRUST.F_LP])
+    if abs(y[0]) < alarm[ALARM.AX_GATE]:
+        # the offset: a running mean at first, then an EWMA of time constant tau_slow
+        st[TRUST.N_SLOW] += 1.0
+        a_slow = max(1.0 / st[TRUST.N_SLOW], alarm[ALARM.TAU_SLOW])
+        st[TRUST.Z_SLOW] += a_slow * (st[TRUST.Z_LP] - st[TRUST.Z_SLOW])
+    nu = st[TRUST.Z_LP] - st[TRUST.Z_SLOW]
+    tol = alarm[ALARM.TOL] * st[TRUST.F_LP]
+    big_s = alarm[ALARM.FLOOR] ** 2 + tol * tol
+    st[TRUST.NIS] += alarm[ALARM.ALPHA_W] * (nu * nu / big_s - st[TRUST.NIS])
+    return st[TRUST.NIS], st[TRUST.NIS] <= alarm[ALARM.THRESHOLD]
+
+
+@kernel
+def _mf_lateral(tyre, fz, x):
+    """(F, dF/dx, D) of the pure-lateral MF [N] at slip x = tan(alpha) >= 0, load fz [N]."""
+    if fz <= 0.0:
+        return 0.0, 0.0, 0.0
+    fz0 = tyre[TYRE.FZ0]
+    dfz = (fz - fz0) / fz0
+    cy = tyre[TYRE.PCY1]
+    dy = (tyre[TYRE.PDY1] + tyre[TYRE.PDY2] * dfz) * fz
+    ky = tyre[TYRE.PKY1] * fz0 * math.sin(2.0 * math.atan(fz / (tyre[TYRE.PKY2] * fz0)))
+    by = ky / (cy * dy)
+    ey = min(tyre[TYRE.PEY1] + tyre[TYRE.PEY2] * dfz, 1.0)
+    bx = by * x
+    psi = bx - ey * (bx - math.atan(bx))
+    phi = cy * math.atan(psi)
+    f = dy * math.sin(phi)
+    dpsi = by - ey * (by - by / (1.0 + bx * bx))
+    df = dy * math.cos(phi) * cy * dpsi / (1.0 + psi * psi)
+    return f, df, dy
+
+
+@kernel
+def _grip_left(tyre, fz, fx):
+    """Share of the lateral grip the longitudinal force leaves (friction ellipse) [-]."""
+    if fz <= 0.0:
+        return GRIP_FLOOR
+    fz0 = tyre[TYRE.FZ0]
+    dx = (tyre[TYRE.PDX1] + tyre[TYRE.PDX2] * (fz - fz0) / fz0) * fz
+    u = fx / dx
+    return math.sqrt(max(1.0 - u * u, GRIP_FLOOR * GRIP_FLOOR))
+
+
+@kernel
+def split_axle(tyre, fy_axle, fz_l, fz_r, fx_l, fx_r, st, axle):
+    """Left wheel's share [-] of the axle lateral force at a common slip angle."""
+    fz_sum = fz_l + fz_r
+    load_share = fz_l / fz_sum if fz_sum > 0 else 0.5
+    if tyre[TYRE.ON] == 0.0 or fy_axle == 0.0 or not math.isfinite(fy_axle):
+        return load_share
+    g_l = _grip_left(tyre, fz_l, fx_l)
+    g_r = _grip_left(tyre, fz_r, fx_r)
+    target = abs(fy_axle)
+    x = st[TRUST.ALPHA + axle]
+    if not (x > 0.0 and math.isfinite(x)):
+        x = 1e-3
+    f_l = 0.0
+    f_r = 0.0
+    for _ in range(SPLIT_ITER):
+        f_l, d_l, pk_l = _mf_lateral(tyre, fz_l, x)
+        f_r, d_r, pk_r = _mf_lateral(tyre, fz_r, x)
+        f_l *= g_l
+        f_r *= g_r
+        slope = d_l * g_l + d_r * g_r
+        if target >= f_l + f_r and slope <= 0.0:
+            break   # at or past the peak: keep the peak's split
+        if slope <= 0.0:
+            x *= 0.5
+            continue
+        x = max(x + (target - f_l - f_r) / slope, 1e-6)
+    st[TRUST.ALPHA + axle] = x
+    tot = f_l + f_r
+    if not (tot > 0.0):
+        return load_share
+    return f_l / tot
