@@ -432,9 +432,10 @@ def test_wheel_lateral_forces_against_bench_truth(bench_runs, car, name):
     differ from the Fz shares; on mu-split the two sides also have different friction), so
     the per-wheel error is several times the axle error: measured e_max 9.14/9.49/16.87 %
     (axle 2.42/1.97/2.48 %); bounds WHEEL_FY_BOUND (+15 %). The split sums back to the axle
-    force exactly."""
+    force exactly. (The seed's split, ``split="load"``; the default tyre-curve split is
+    tested in test_forces_trust.py.)"""
     df = bench_runs[name, "none"]
-    est = estimate_forces(df, car).to_frame(index=df.index)
+    est = estimate_forces(df, car, ForceConfig(split="load")).to_frame(index=df.index)
     e, nrmse = _wheel_emax(df, est, "fy")
     assert e <= WHEEL_FY_BOUND[name], (e, nrmse)
     k = _kinds(df, car)

@@ -73,6 +73,12 @@ def _estimate_cmd(
     param_error: str = typer.Option(
         "", help="Perturb the parameters the estimator believes, e.g. m=+10%,Iz=+7%,Lf=+7%."),
     identify_params: bool = typer.Option(False, help="Identify m, Iz, Lf online first."),
+    method: str = typer.Option("vef", "--method", help="Force estimator: vef (default), "
+                               "fixed, ls, vef-freeze."),
+    param_sd: str = typer.Option(
+        "", "--param-sd", help="Relative sds of the believed parameters for the force sds, "
+        "e.g. m=5%,iz=3.5%,lf=3.5%,rw=1%,brake_gain=10%,drive_gain=2.5% (the defaults; "
+        "unnamed keys keep theirs; 'none' for the noise-driven sd only)."),
     speed_source: str = typer.Option(
         "estimated", help="Speed for the friction estimator: estimated, measured, true."),
     channel_map: Path = typer.Option(None, help="Channel-map TOML for a user's log."),
@@ -90,7 +96,14 @@ def _estimate_cmd(
     families = parse_what(what)
     if (out_file is None) == (out_dir is None):
         raise InputError("give --out FILE (one log) or --out-dir DIR (many logs)")
+    psd = parse_param_sd(param_sd)
+    if method not in ("vef", "fixed", "ls", "vef-freeze"):
+        raise InputError(f"--method {method}: choose vef, fixed, ls, vef-freeze",
+                         channel="method")
     if out_dir is not None:
+        if psd is not None or method != "vef":
+            raise InputError("--method and --param-sd apply to one log (--out)",
+                             channel="param-sd")
         _estimate_many(file, out_dir, families, vehicle, channel_map, param_error,
                        identify_params, speed_source, rate, workers, force)
         return
@@ -107,7 +120,8 @@ def _estimate_cmd(
     perr = parse_param_error(param_error)
     params = load_vehicle(vehicle).perturbed(**perr)
     options = EstimateOptions(vehicle=params, param_error=perr,
-                              identify_params=identify_params, speed_source=speed_source)
+                              identify_params=identify_params, speed_source=speed_source,
+                              force_method=method, param_sd=psd)
     try:
         result = run_estimators(df, meta, families, options)
     except InputError as exc:
@@ -116,7 +130,8 @@ def _estimate_cmd(
         # an estimator does not know the file: name it here
         raise InputError(exc.detail, file=file, line=exc.line, channel=exc.channel) from None
     meta = dict(meta)
-    meta["estimate"] = {"what": families, "param_error": perr,
+    meta["estimate"] = {"what": families, "param_error": perr, "force_method": method,
+                        "param_sd": psd,
                         "identify_params": identify_params, "speed_source": speed_source,
                         "vehicle_believed": params.to_dict(), "input": str(file)}
     ident = result.attrs.get("identification")
@@ -126,6 +141,49 @@ def _estimate_cmd(
             err.print(f"identification: {note}", markup=False, soft_wrap=True)
     write_table(out_file, result, meta, force=force)
     out.print(f"wrote {out_file} ({len(result)} rows)")
+
+
+def parse_param_sd(text: str) -> dict | None:
+    """``--param-sd``: ``m=5%,iz=3.5%`` -> the defaults with those replaced (fractions).
+
+    Parameters
+    ----------
+    text : str
+        Comma list of ``KEY=VALUE%`` (or a fraction without %); "" for the defaults, "none"
+        for no parameter term.
+
+    Returns
+    -------
+    dict of str to float [-], or None
+        None for the defaults.
+
+    Raises
+    ------
+    InputError
+        Naming the option for an unknown key or a value that is not a number >= 0.
+    """
+    from contactpatch.estimators.forces import PARAM_SD
+
+    text = text.strip()
+    if not text:
+        return None
+    if text.lower() == "none":
+        return {}
+    out = dict(PARAM_SD)
+    for item in text.split(","):
+        key, sep, val = item.partition("=")
+        key = key.strip().lower()
+        val = val.strip()
+        scale = 0.01 if val.endswith("%") else 1.0
+        try:
+            x = float(val.rstrip("%")) * scale
+        except ValueError:
+            x = float("nan")
+        if not sep or key not in PARAM_SD or not x >= 0.0:
+            raise InputError(f"--param-sd '{item}': expected KEY=VALUE% with KEY one of "
+                             f"{', '.join(PARAM_SD)} and VALUE >= 0", channel="param-sd")
+        out[key] = x
+    return out
 
 
 def _check_capabilities(df, families: list[str], file: Path) -> None:

@@ -36,6 +36,7 @@ docs/notes/forces.md. The kernels are in :mod:`contactpatch.estimators._forces_k
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import operator
@@ -196,9 +197,9 @@ class ForceConfig:
     tau_offset_ax: float = TAU_OFFSET_AX
     param_sd: dict | None = None
     split: str = "tyre"
-    alarm_tol: float = 0.04
+    alarm_tol: float = 0.05
     alarm_floor: float = 150.0
-    alarm_threshold: float = 9.0
+    alarm_threshold: float = 4.0
     alarm_window: float = 0.2
 
     def __post_init__(self):
@@ -352,6 +353,17 @@ class ForceEstimator:
         tyre = _tyre_vector(vehicle) if self._config.split == "tyre" else None
         self._cfg[span(_k.CFG, "tyre")] = tyre if tyre is not None else 0.0
 
+    def set_param_sd(self, param_sd: dict) -> None:
+        """Change the relative sds of the believed parameters (e.g. after identification).
+
+        Parameters
+        ----------
+        param_sd : dict of str to float [-]
+            As ``ForceConfig.param_sd`` (missing keys 0).
+        """
+        self._config = dataclasses.replace(self._config, param_sd=dict(param_sd))
+        self._cfg[span(_k.CFG, "psd")] = self._config.psd_vector()
+
     def _set_filters(self) -> None:
         c = self._config
         coeffs = filter_coefficients(self._dt, c.svf_hz, c.yaw_hz or c.svf_hz, self._wheel_hz)
@@ -450,8 +462,9 @@ def estimate_forces(df: pd.DataFrame, vehicle: VehicleParams | None = None,
     state : ForceState, optional
         The final state of an earlier call (``result.state``): this log continues that one,
         with the numbers of one call over both bitwise.
-    switch : tuple of (float [s], VehicleParams), optional
-        From time ``switch[0]`` on, believe ``switch[1]`` (identified parameters).
+    switch : tuple of (float [s], VehicleParams[, dict]), optional
+        From time ``switch[0]`` on, believe ``switch[1]`` (identified parameters) and, when
+        given, the relative parameter sds ``switch[2]`` (as ``ForceConfig.param_sd``).
 
     Returns
     -------
@@ -483,6 +496,8 @@ def estimate_forces(df: pd.DataFrame, vehicle: VehicleParams | None = None,
     k = int(np.searchsorted(t, switch[0]))
     first = est._run(raw[:k])
     est.set_vehicle(switch[1])
+    if len(switch) > 2:
+        est.set_param_sd(switch[2])
     second = est._run(raw[k:])
     return _concat(first, second)
 

@@ -67,6 +67,10 @@ class EstimateOptions:
         accelerometers, learnt offsets; docs/sensors.md): None (default) switches them on for a
         production-profile log (metadata ``noise`` "production" or "profile:NAME") and off
         for `none`/`paper` logs; True or False forces them on or off.
+    force_method : str
+        The force estimator's method (``ForceConfig.method``).
+    param_sd : dict of str to float [-], or None
+        Relative sds of the believed parameters for the forces' ``_sd`` (None: defaults).
     """
 
     vehicle: VehicleParams
@@ -75,6 +79,8 @@ class EstimateOptions:
     speed_source: str = "estimated"
     previous: object = None
     compensate: bool | None = None
+    force_method: str = "vef"
+    param_sd: dict | None = None
 
 
 def compensations_on(meta: dict, options: EstimateOptions) -> bool:

@@ -13,6 +13,8 @@ import pandas as pd
 
 from contactpatch.estimators.forces import (
     DEFAULT_CONFIG,
+    PARAM_SD,
+    PARAM_SD_IDENTIFIED,
     check_channels,
     estimate_forces,
 )
@@ -65,18 +67,29 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
     ident = None
     switch = None
     prod = compensations_on(meta, options)
+    param_sd = dict(PARAM_SD if options.param_sd is None else options.param_sd)
     if options.identify_params:
         ident = identify_parameters(df, options.vehicle, IdentificationConfig(
             compensate_attitude=prod, learn_offsets=prod))
-        switch = (ident.t_freeze, ident.vehicle)
-    config = DEFAULT_CONFIG
-    if prod:
-        config = dataclasses.replace(DEFAULT_CONFIG, compensate_attitude=True, learn_offsets=True)
+        switch = (ident.t_freeze, ident.vehicle, _identified_sd(param_sd, ident,
+                                                                options.vehicle))
+    config = dataclasses.replace(DEFAULT_CONFIG, method=options.force_method, param_sd=param_sd,
+                                 compensate_attitude=prod, learn_offsets=prod)
     est = estimate_forces(df, options.vehicle, config, switch=switch)
     frame = est.to_frame(index=df.index)
     if ident is not None:
         frame.attrs["identification"] = _record(ident)
     return frame
+
+
+def _identified_sd(param_sd: dict, ident: IdentifiedParameters, believed) -> dict:
+    """The parameter sds from the switch on: an accepted (changed) m, Iz or Lf gets the
+    identification's acceptance bound (PARAM_SD_IDENTIFIED) if that is smaller."""
+    out = dict(param_sd)
+    for key in ("m", "iz", "lf"):
+        if getattr(ident.vehicle, key) != getattr(believed, key):
+            out[key] = min(out.get(key, 0.0), PARAM_SD_IDENTIFIED[key])
+    return out
 
 
 def _record(ident: IdentifiedParameters) -> dict:
