@@ -1,0 +1,182 @@
+"""The force estimator's trust terms: parameter-aware sd, consistency test, tyre-curve split.
+
+Bench truth: the 7-DOF car with the MF tyre (default sedan), the seeds' manoeuvres S1-S3 from
+100 km/h, seed 0 (preamble runs: seed 1); measurements behind the bounds in docs/forces.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from contactpatch.conventions import WHEELS
+from contactpatch.errors import InputError
+from contactpatch.estimators.forces import ForceConfig, estimate_forces
+from contactpatch.vehicle.params import load_vehicle
+
+MANOEUVRES = ("step-steer", "brake-lane-change", "mu-split-lane-change")
+
+
+@pytest.fixture(scope="module")
+def car():
+    return load_vehicle()
+
+
+def _run(bench_run, name, noise="none", **kw):
+    return bench_run(name, noise=noise, seed=kw.pop("seed", 0), **kw).table
+
+
+def _perturbed(car, key, factor):
+    if key in ("m", "iz", "lf"):
+        return car.perturbed(**{key: factor})
+    return dataclasses.replace(car, rw=car.rw * factor)
+
+
+@pytest.mark.parametrize("key", ["m", "iz", "lf", "rw", "brake_gain"])
+def test_parameter_sd_equals_finite_difference_of_the_estimate(bench_run, car, key):
+    """J_p against the oracle: the estimate re-run with the parameter 2 % off (or the brake
+    torques 2 % up). The RMS change of each force over the run equals the predicted parameter
+    sd for a 2 % relative sd within 7 % (first order, W evaluated at the estimate: measured
+    ratios 0.949-1.035); forces the parameter hardly moves (< 1 N RMS: Fx under Iz and Lf, Fy
+    under R_w) are not compared."""
+    df = _run(bench_run, "brake-lane-change")
+    base = estimate_forces(df, car, ForceConfig(param_sd={}))
+    if key == "brake_gain":
+        moved = df.copy()
+        for w in WHEELS:
+            moved[f"brake_torque_{w}"] = df[f"brake_torque_{w}"] * 1.02
+        pert = estimate_forces(moved, car, ForceConfig(param_sd={}))
+    else:
+        pert = estimate_forces(df, _perturbed(car, key, 1.02), ForceConfig(param_sd={}))
+    pred = estimate_forces(df, car, ForceConfig(param_sd={key: 0.02}))
+    keep = slice(300, None)
+    compared = 0
+    for name in ("fx", "fy_axle"):
+        diff = (getattr(pert, name) - getattr(base, name))[keep]
+        sd2 = (getattr(pred, f"{name}_sd") ** 2 - getattr(pred, f"{name}_sd_noise") ** 2)[keep]
+        rms = np.sqrt((diff ** 2).mean(0))
+        ratio = rms / np.sqrt(np.maximum(sd2, 0).mean(0))
+        moved_ = rms > 1.0
+        compared += int(moved_.sum())
+        assert np.all(np.abs(ratio[moved_] - 1) < 0.07), (key, name, ratio, rms)
+    assert compared >= 2, key
+
+
+def test_parameter_sd_covers_the_papers_parameter_error(bench_run, car):
+    """With m +10 %, Iz +7 %, Lf +7 % (the [K] robustness case, each at 2 sigma of the default
+    belief, all three at once), clean step steer: the 2-sigma band covers the axle Fy truth on
+    61.7 % of the samples, the noise-only sd on 32.1 % (measured). Three errors at 2 sigma in
+    the same direction add, the sd adds them in quadrature: below 90 % here is expected; the
+    campaign's coverage (uniform draws) is in docs/forces.md."""
+    df = _run(bench_run, "step-steer")
+    believed = car.perturbed(m=1.10, iz=1.07, lf=1.07)
+    truth = np.column_stack([df["true_fy_fl"] + df["true_fy_fr"],
+                             df["true_fy_rl"] + df["true_fy_rr"]])
+    keep = df["t"].to_numpy() >= 0.2
+    cover = {}
+    for label, cfg in (("param", ForceConfig()), ("noise", ForceConfig(param_sd={}))):
+        est = estimate_forces(df, believed, cfg)
+        inside = np.abs(est.fy_axle - truth) <= 2 * est.fy_axle_sd
+        cover[label] = float(inside[keep].mean())
+    assert cover["param"] >= 0.55 and cover["noise"] < 0.40, cover
+
+
+def _first_alarm_after(df, est, t0):
+    t = df["t"].to_numpy()
+    bad = ~est.consistent & (t >= t0)
+    return t[np.argmax(bad)] - t0 if bad.any() else np.inf
+
+
+@pytest.mark.parametrize("noise", ["none", "paper"])
+def test_consistency_alarm_quiet_on_clean_runs(bench_run, car, noise):
+    """Correct parameters: the alarm never fires on S1-S3 nor on their preamble runs (measured
+    0 % of samples; windowed NIS at most 1.0)."""
+    for name in MANOEUVRES:
+        for kw in ({}, {"preamble": "identification", "seed": 1}):
+            df = _run(bench_run, name, noise, **kw)
+            est = estimate_forces(df, car)
+            assert est.consistent.all(), (name, noise, kw, float(est.nis.max()))
+
+
+@pytest.mark.parametrize("noise", ["none", "paper"])
+def test_consistency_alarm_fires_within_1s_on_20_percent_mass_error(bench_run, car, noise):
+    """Believed m +20 %: the balance m a_x = sum Fx shows it once the car accelerates (the
+    preamble's 2 m/s^2 from 0.2 s): the alarm fires within 1 s of |a_x| > 1 m/s^2 (measured
+    0.2-0.8 s)."""
+    for name in MANOEUVRES:
+        df = _run(bench_run, name, noise, preamble="identification", seed=1)
+        t = df["t"].to_numpy()
+        onset = t[np.argmax(np.abs(df["ax"].to_numpy()) > 1.0)]
+        est = estimate_forces(df, car.perturbed(m=1.2))
+        assert _first_alarm_after(df, est, onset) <= 1.0, (name, noise, float(est.nis.max()))
+
+
+@pytest.mark.parametrize("noise", ["none", "paper"])
+def test_consistency_alarm_fires_within_1s_on_20_percent_brake_gain_error(bench_run, car,
+                                                                          noise):
+    """Brake torques 20 % above the truth (a wrong believed brake gain): the alarm fires
+    within 1 s of the first brake torque above 100 N m (measured 0.35-0.6 s; mu-split 1.1-1.3
+    s in the seed run, where the low-mu wheels carry little brake force, within 1 s in the
+    preamble runs)."""
+    for name in ("brake-lane-change", "mu-split-lane-change"):
+        df = _run(bench_run, name, noise, preamble="identification", seed=1)
+        moved = df.copy()
+        for w in WHEELS:
+            moved[f"brake_torque_{w}"] = df[f"brake_torque_{w}"] * 1.2
+        t = df["t"].to_numpy()
+        onset = t[np.argmax(df["brake_torque_fl"].to_numpy() > 100.0)]
+        est = estimate_forces(moved, car)
+        assert _first_alarm_after(df, est, onset) <= 1.0, (name, noise, float(est.nis.max()))
+
+
+@pytest.mark.xfail(strict=True, reason="production sensors: the alarm fires on 18 % of the "
+                   "clean samples of S1-S3 and their preamble runs (measured; with a floor "
+                   "300 N, tol 3 %, threshold 6 it is 1.3 %, but then a 20 % mass error is "
+                   "missed); target < 1 %")
+def test_consistency_alarm_false_alarms_below_1_percent_with_production_sensors(bench_run,
+                                                                                 car):
+    cfg = ForceConfig(compensate_attitude=True, learn_offsets=True)
+    shares = []
+    for name in MANOEUVRES:
+        for kw in ({}, {"preamble": "identification", "seed": 1}):
+            df = _run(bench_run, name, "production", **kw)
+            shares.append(float((~estimate_forces(df, car, cfg).consistent).mean()))
+    assert np.mean(shares) < 0.01, shares
+
+
+def _wheel_fy_emax(df, est):
+    keep = df["t"].to_numpy() >= 0.2
+    truth = df[[f"true_fy_{w}" for w in WHEELS]].to_numpy()[keep]
+    return 100 * np.abs(est.fy[keep] - truth).max() / np.abs(truth).max()
+
+
+@pytest.mark.parametrize("name", ["step-steer", "brake-lane-change"])
+def test_tyre_curve_split_wheel_fy_within_8_percent(bench_run, car, name):
+    """Per-wheel Fy e_max, clean, correct parameters: the split at a common slip angle on the
+    believed tyre's curve; measured 2.95 % / 7.9 % (the load split: 9.1 / 9.5 %), and it beats
+    the load split."""
+    df = _run(bench_run, name)
+    tyre = _wheel_fy_emax(df, estimate_forces(df, car))
+    load = _wheel_fy_emax(df, estimate_forces(df, car, ForceConfig(split="load")))
+    assert tyre <= 8.0 and tyre < load, (tyre, load)
+
+
+@pytest.mark.xfail(strict=True, reason="mu-split: the believed tyre has mu 1 on both sides "
+                   "(truth 0.3 left, 0.8 right); per-wheel Fy e_max 17.0 % (load split 16.9 %)")
+def test_tyre_curve_split_wheel_fy_within_8_percent_on_mu_split(bench_run, car):
+    df = _run(bench_run, "mu-split-lane-change")
+    assert _wheel_fy_emax(df, estimate_forces(df, car)) <= 8.0
+
+
+def test_split_sums_to_the_axle_force_and_param_sd_keys_are_checked(bench_run, car):
+    df = _run(bench_run, "step-steer")
+    est = estimate_forces(df, car)
+    np.testing.assert_allclose(est.fy[:, 0] + est.fy[:, 1], est.fy_axle[:, 0], atol=1e-9)
+    np.testing.assert_allclose(est.fy[:, 2] + est.fy[:, 3], est.fy_axle[:, 1], atol=1e-9)
+    assert np.all(np.isfinite(est.fy)) and np.all(est.fx_sd >= est.fx_sd_noise)
+    frame = est.to_frame(index=df.index)
+    assert {"est_forces_nis", "est_forces_consistent"} <= set(frame.columns)
+    with pytest.raises(InputError, match="param_sd"):
+        ForceConfig(param_sd={"mass": 0.05})
