@@ -51,8 +51,9 @@ TRUST = layout("TRUST", ("z_lp", 1), ("f_lp", 1), ("z_slow", 1), ("n_slow", 1), 
 """Carried state: low-passed z [N] and sum|Fx| [N], the learnt offset [N] and its sample count,
 windowed NIS [-], the last slip angle per axle [rad], the samples seen."""
 
-SPLIT_ITER = 2
-"""Newton iterations per axle and sample (warm-started from the last sample's slip angle)."""
+SPLIT_ITER = 1
+"""Newton iterations per axle and sample (warm-started from the last sample's slip angle: one
+tracks the slowly moving root at 1 kHz; docs/forces.md)."""
 GRIP_FLOOR = 0.05
 """Smallest lateral grip share left by the longitudinal force (no division by 0)."""
 
@@ -160,7 +161,8 @@ def _mf_lateral(tyre, fz, x):
     dfz = (fz - fz0) / fz0
     cy = tyre[TYRE.PCY1]
     dy = (tyre[TYRE.PDY1] + tyre[TYRE.PDY2] * dfz) * fz
-    ky = tyre[TYRE.PKY1] * fz0 * math.sin(2.0 * math.atan(fz / (tyre[TYRE.PKY2] * fz0)))
+    q = fz / (tyre[TYRE.PKY2] * fz0)
+    ky = tyre[TYRE.PKY1] * fz0 * 2.0 * q / (1.0 + q * q)  # = sin(2 atan q)
     by = ky / (cy * dy)
     ey = min(tyre[TYRE.PEY1] + tyre[TYRE.PEY2] * dfz, 1.0)
     bx = by * x
