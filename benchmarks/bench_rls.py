@@ -162,6 +162,19 @@ def main(quick: bool = False) -> None:
     print(f"  generic kernel          {rate_gen / 1e6:8.2f} M samples/s   "
           f"the specialised kernel is {rate_fe / rate_gen:.2f}x faster")
 
+    # the trust terms side by side: the seed's estimator (load split, noise-only sd) and each
+    # term alone, same log, same process
+    from contactpatch.estimators.forces import ForceConfig
+
+    variants = (("seed (load split, noise sd)", ForceConfig(split="load", param_sd={})),
+                ("+ parameter-aware sd", ForceConfig(split="load")),
+                ("+ tyre-curve split", ForceConfig(param_sd={})))
+    for label, cfg in variants:
+        estimate_forces(df.iloc[:1000], car, cfg)
+        rate = n_log / best_of(lambda cfg=cfg: estimate_forces(df, car, cfg), 3)
+        print(f"  {label:28s}{rate / 1e6:6.2f} M samples/s   the default (all terms) is "
+              f"{rate_fe / rate:.2f} x its rate")
+
     # streaming: one step(dict) per sample, after the 0.5 s automatic cut-off window
     est = ForceEstimator(car, dt=1e-3)
     records = df[list(_RAW_COLS)].iloc[:n_stream + 600].to_dict("records")
