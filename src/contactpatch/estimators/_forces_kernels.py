@@ -26,9 +26,12 @@ from contactpatch.conventions import G
 from contactpatch.estimators._conditioning import CCFG, CST, RAW, SIG, compensate, condition
 from contactpatch.estimators._forces_trust import (
     ALARM,
+    KF,
     NPAR,
+    NX,
     TRUST,
     TYRE,
+    kf_step,
     param_sd2,
     parity,
     split_axle,
@@ -51,21 +54,23 @@ A = layout("A", ("fx", 4), ("fy_axle", 2), ("fres", 1), module=__name__)
 
 CFG = layout("CFG", ("veh", VEH.SIZE), ("prm", PRM.SIZE), ("sd_alpha", 1), ("filter_all", 1),
              ("n", 1), ("method", 1), ("svf", RAW.SIZE * 8), ("comp", CCFG.SIZE),
-             ("psd", NPAR), ("alarm", ALARM.SIZE), ("tyre", TYRE.SIZE), module=__name__)
+             ("psd", NPAR), ("alarm", ALARM.SIZE), ("tyre", TYRE.SIZE), ("kf", KF.SIZE),
+             module=__name__)
 """Parameter vector: vehicle, RLS parameters, EWMA weight of the residual statistics, the
 filter_all flag, the number of unknowns, the method (0 RLS, 1 LS), SVF coefficients (16 x 8),
 the compensations (:data:`contactpatch.estimators._conditioning.CCFG`), the relative sds of
-the believed parameters, the consistency test and the believed tyre
-(:mod:`contactpatch.estimators._forces_trust`)."""
+the believed parameters, the consistency test, the believed tyre and the Kalman filter's
+settings (:mod:`contactpatch.estimators._forces_trust`)."""
 
 STATE = layout("STATE", ("svf", RAW.SIZE * SVF_STATE), ("hold", RAW.SIZE), ("res_var", ROW.SIZE),
                ("res_cov", ROW.SIZE), ("res_last", ROW.SIZE), ("a", A.SIZE),
                ("p", A.SIZE * A.SIZE), ("comp", CST.SIZE), ("trust", TRUST.SIZE),
-               module=__name__)
+               ("kx", NX), ("kp", NX * NX), module=__name__)
 """State vector: SVF states (16 x 4), last valid raw values, per row the running mean of the
 squared a-priori residual, of its lag-1 product and the last residual; the estimate a and P
 (row-major n x n in the first n * n entries); the compensations' state (learnt offsets,
-:data:`contactpatch.estimators._conditioning.CST`); the trust terms' state (layout TRUST)."""
+:data:`contactpatch.estimators._conditioning.CST`); the trust terms' state (layout TRUST); the Kalman
+filter's state and covariance (method kf)."""
 
 OUT = layout("OUT", ("a", A.SIZE), ("sd", A.SIZE), ("fz", 4), ("fy", 4), ("lam", 1),
              ("ok", 1), ("sd_noise", A.SIZE), ("nis", 1), ("consistent", 1), module=__name__)
@@ -75,6 +80,7 @@ windowed NIS of the consistency test [-] and 1.0 while it holds."""
 
 METHOD_RLS = 0
 METHOD_LS = 1
+METHOD_KF = 2
 SGN_BAND = 0.1
 """|omega| [rad/s] below which sgn(omega) is linear (a smooth sign at standstill)."""
 LAM_MIN_SD = 0.1
@@ -293,6 +299,25 @@ def _ls_solve(w, y, a, pf):
     return True
 
 
+@kernel
+def _kf_update(sig, w, y, a, pf, veh, cfg, state, dt):
+    """Method kf: one Kalman step (states in STATE.KX, KP); a <- its forces, pf <- the LS
+    inverse (W^T W)^-1 for the parameter-aware sd."""
+    tb = np.zeros(4)
+    for i in range(4):
+        sgn = max(-1.0, min(1.0, sig[SIG.OMEGA + i] / SGN_BAND))
+        tb[i] = sig[SIG.BRAKE + i] * sgn
+    x = state[STATE.KX:STATE.KX + NX]
+    kp = state[STATE.KP:STATE.KP + NX * NX]
+    ok = kf_step(x, kp, y, w, tb, veh[VEH.JW], cfg[CFG.KF:CFG.KF + KF.SIZE], dt, np.zeros(NX),
+                 np.zeros(NX))
+    scratch = np.zeros(6)
+    _ls_solve(w[:, :6], y, scratch, pf)
+    for i in range(6):
+        a[i] = x[i]
+    return ok
+
+
 @formula
 def _forces_loop(raw, cfg, state, out, n, method, n_dense, refill_on_change):
     """The estimator over raw (N, 16) (layout RAW) into out (N, 24) (layout OUT).
@@ -342,10 +367,17 @@ def _forces_loop(raw, cfg, state, out, n, method, n_dense, refill_on_change):
             _residual_stats(y, w, a, state, sd_alpha, n, n_dense)
             if method == METHOD_RLS:
                 ok, lam = rls_step(a, pf, y, w, prm, g, p_saved, n, ROW.SIZE, n_dense)
-            else:
+            elif method == METHOD_LS:
                 ok = _ls_solve(w, y, a, pf)
                 lam = 1.0 / dt
+            else:
+                ok = _kf_update(sig, w, y, a, pf, veh, cfg, state, dt)
+                lam = 1.0 / dt
         _sandwich_sd(pf, w, state, lam, dt, method, sd, var, pw, n, n_dense)
+        if method == METHOD_KF:
+            kp = state[STATE.KP:STATE.KP + NX * NX]
+            for i in range(n):
+                sd[i] = kp[NX * i + i]
         _trust_terms(sig, w, a, pf, fz, veh, cfg, state, lam, method, sd, sdn, fy_share, work,
                      n)
         nis, consistent = parity(w, y, veh[VEH.M], veh[VEH.LF], veh[VEH.LR], veh[VEH.IZ],

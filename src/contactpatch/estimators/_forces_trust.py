@@ -217,3 +217,73 @@ def split_axle(tyre, fy_axle, fz_l, fz_r, fx_l, fx_r, st, axle):
     if not (tot > 0.0):
         return load_share
     return f_l / tot
+
+
+KF = layout("KF", ("r", 7), ("q_fx", 1), ("q_fy", 1), ("q_beta", 1), ("q_bax", 1),
+            ("p0_f", 1), ("p0_beta", 1), ("p0_bax", 1), module=__name__)
+"""Kalman filter settings: per-row measurement sds (rows a_x, a_y, r_dot [m/s^2, rad/s^2],
+wheel rows [rad/s^2]), random-walk densities of Fx, Fy [N/sqrt(s)], of the brake-gain error
+[1/sqrt(s)] and of the a_x offset [m/s^2/sqrt(s)], the initial sds of the forces [N], of the
+brake-gain error [-] and of the a_x offset [m/s^2]."""
+
+NX = 8
+"""Kalman states: Fx FL FR RL RR, Fy front, rear [N], brake-gain error beta [-] (the believed
+brake torque is (1 + beta) times the true one), a_x offset [m/s^2]."""
+
+
+@kernel
+def kf_init(x, pk, kf):
+    """Initial state 0 and diagonal covariance (row-major pk, NX * NX)."""
+    for i in range(NX * NX):
+        pk[i] = 0.0
+    for i in range(NX):
+        x[i] = 0.0
+    for i in range(6):
+        pk[NX * i + i] = kf[KF.P0_F] ** 2
+    pk[NX * 6 + 6] = kf[KF.P0_BETA] ** 2
+    pk[NX * 7 + 7] = kf[KF.P0_BAX] ** 2
+
+
+@kernel
+def kf_step(x, pk, y, w, tb, jw, kf, dt, h, g):
+    """One predict + update of the force Kalman filter in place (sequential scalar updates,
+    the rows' noises independent); tb (4) the believed brake torques with the sign of omega
+    [N m]; h, g (NX) workspaces. Returns False (nothing done) for a non-finite sample."""
+    for r in range(7):
+        if not math.isfinite(y[r]):
+            return False
+    for i in range(4):
+        pk[NX * i + i] += kf[KF.Q_FX] ** 2 * dt
+    for i in range(4, 6):
+        pk[NX * i + i] += kf[KF.Q_FY] ** 2 * dt
+    pk[NX * 6 + 6] += kf[KF.Q_BETA] ** 2 * dt
+    pk[NX * 7 + 7] += kf[KF.Q_BAX] ** 2 * dt
+    for r in range(7):
+        for i in range(NX):
+            h[i] = 0.0
+        for j in range(6):
+            h[j] = w[r, j]
+        if r == 0:
+            h[7] = 1.0
+        elif r >= 3:
+            h[6] = -tb[r - 3] / jw
+        res = y[r]
+        for i in range(NX):
+            res -= h[i] * x[i]
+        s = kf[KF.R + r] ** 2
+        for i in range(NX):
+            acc = 0.0
+            for j in range(NX):
+                acc += pk[NX * i + j] * h[j]
+            g[i] = acc
+            s += h[i] * acc
+        inv_s = 1.0 / s
+        for i in range(NX):
+            x[i] += g[i] * res * inv_s
+        for i in range(NX):
+            hi = g[i] * inv_s
+            for j in range(i, NX):
+                pij = pk[NX * i + j] - hi * g[j]
+                pk[NX * i + j] = pij
+                pk[NX * j + i] = pij
+    return True

@@ -89,7 +89,7 @@ REQUIRED = RAW_CHANNELS
 AUTO_MIN_HZ = 2.0
 """Cut-off [Hz] of the wheel filters before the automatic choice (safe whatever the noise)."""
 
-_METHODS = ("vef", "fixed", "ls", "vef-freeze")
+_METHODS = ("vef", "fixed", "ls", "vef-freeze", "kf")
 
 PARAM_SD = {"m": 0.05, "iz": 0.035, "lf": 0.035, "rw": 0.01, "brake_gain": 0.10,
             "drive_gain": 0.025}
@@ -103,7 +103,22 @@ PARAM_SD_IDENTIFIED = {"m": 0.02, "iz": 0.03, "lf": 0.02}
 """Relative sds [-] of identified parameters: the identification's acceptance bounds
 (``IdentificationConfig.max_sd``, ``max_sd_iz``; Lf's bound is 2 % of the wheelbase, used here
 as 2 % of Lf, conservative since Lf < L)."""
-_RLS_MODE = {"vef": "vef", "fixed": "fixed", "ls": "vef", "vef-freeze": "vef-freeze"}
+_RLS_MODE = {"vef": "vef", "fixed": "fixed", "ls": "vef", "vef-freeze": "vef-freeze",
+             "kf": "vef"}
+_METHOD_ID = {"ls": _k.METHOD_LS, "kf": _k.METHOD_KF}
+
+KF_ROW_SD = {"none": (0.05, 0.05, 0.2, 1.0, 1.0, 1.0, 1.0),
+             "paper": (0.1, 0.1, 0.3, 2.0, 2.0, 2.0, 2.0),
+             "production": (0.15, 0.3, 0.5, 5.0, 5.0, 5.0, 5.0)}
+"""Method kf: measurement sds per row (a_x, a_y [m/s^2], r_dot [rad/s^2], the four wheel rows
+[rad/s^2]) by sensor profile (docs/forces.md, "Kalman filter": the profiles' noise after the
+filters, floored by the model error seen on clean runs)."""
+
+KF_PROCESS = {"q_fx": 3000.0, "q_fy": 6000.0, "q_beta": 0.01, "q_bax": 0.003, "p0_f": 5000.0,
+              "p0_beta": 0.1, "p0_bax": 0.6}
+"""Method kf: random-walk densities (Fx, Fy [N/sqrt(s)], brake-gain error [1/sqrt(s)], a_x
+offset [m/s^2/sqrt(s)]) and initial sds (forces [N], brake-gain error [-], a_x offset
+[m/s^2]; docs/sensors.md's +-60 mg)."""
 
 
 @dataclass(frozen=True)
@@ -112,9 +127,11 @@ class ForceConfig:
 
     Parameters
     ----------
-    method : {"vef", "fixed", "ls", "vef-freeze"}
+    method : {"vef", "fixed", "ls", "vef-freeze", "kf"}
         Bounded-gain variable forgetting [K]; fixed forgetting at ``lam_fixed``; memoryless
-        per-sample least squares; bounded-gain forgetting with P frozen above k0.
+        per-sample least squares; bounded-gain forgetting with P frozen above k0; a Kalman
+        filter with the forces as random walks and bias states for the brake gain and the a_x
+        offset (:data:`KF_ROW_SD`, :data:`KF_PROCESS`).
     lam0 : float [1/s]
         Maximum forgetting rate of the bounded-gain law (docs/methods.md §C eq 18).
     k0 : float [unit of P]
@@ -171,6 +188,8 @@ class ForceConfig:
         Windowed NIS above which ``consistent`` is False.
     alarm_window : float [s]
         Time constant of the NIS window.
+    kf_noise : {"none", "paper", "production"}
+        Method kf: the sensor profile whose row noises it assumes (:data:`KF_ROW_SD`).
 
     Raises
     ------
@@ -201,11 +220,15 @@ class ForceConfig:
     alarm_floor: float = 150.0
     alarm_threshold: float = 4.0
     alarm_window: float = 0.2
+    kf_noise: str = "paper"
 
     def __post_init__(self):
         if self.method not in _METHODS:
             raise InputError(f"force estimator method '{self.method}'; choose "
                              f"{', '.join(_METHODS)}", channel="method")
+        if self.method == "kf" and (self.fres or self.kf_noise not in KF_ROW_SD):
+            raise InputError(f"method kf: fres must be off and kf_noise one of "
+                             f"{', '.join(KF_ROW_SD)} (got {self.kf_noise})", channel="kf_noise")
         if self.split not in ("tyre", "load"):
             raise InputError(f"lateral split '{self.split}'; choose tyre, load",
                              channel="split")
@@ -291,10 +314,14 @@ class ForceEstimator:
         self._cfg[_k.CFG.SD_ALPHA] = 1.0 - math.exp(-self._dt / config.sd_tau)
         self._cfg[_k.CFG.FILTER_ALL] = 1.0 if config.filter_all else 0.0
         self._cfg[_k.CFG.N] = n
-        method = _k.METHOD_LS if config.method == "ls" else _k.METHOD_RLS
+        method = _METHOD_ID.get(config.method, _k.METHOD_RLS)
         self._cfg[_k.CFG.METHOD] = method
         self._cfg[span(_k.CFG, "psd")] = config.psd_vector()
         self._cfg[span(_k.CFG, "alarm")] = _alarm_vector(config, self._dt)
+        self._cfg[span(_k.CFG, "kf")] = _kf_vector(config)
+        if state is None:
+            _t.kf_init(self._state[span(_k.STATE, "kx")], self._state[span(_k.STATE, "kp")],
+                       self._cfg[span(_k.CFG, "kf")])
         # the default problem (six unknowns, RLS) runs the specialised kernel
         self._fast = n == 6 and method == _k.METHOD_RLS
         self._row = np.empty((1, RAW.SIZE))
@@ -519,6 +546,14 @@ def _alarm_vector(config: ForceConfig, dt: float) -> np.ndarray:
     v[_t.ALARM.TOL] = config.alarm_tol
     v[_t.ALARM.AX_GATE] = ALARM_AX_GATE
     v[_t.ALARM.THRESHOLD] = config.alarm_threshold
+    return v
+
+
+def _kf_vector(config: ForceConfig) -> np.ndarray:
+    v = np.zeros(_t.KF.SIZE)
+    v[span(_t.KF, "r")] = KF_ROW_SD[config.kf_noise]
+    for key, val in KF_PROCESS.items():
+        v[getattr(_t.KF, key.upper())] = val
     return v
 
 
