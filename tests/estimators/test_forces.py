@@ -493,9 +493,10 @@ def test_vertical_loads_match_methods_formula_independently(car):
 def test_sd_columns_within_factor_4_of_actual_error_under_noise(bench_runs, car, name):
     """The _sd columns (sandwich covariance with AR(1)-inflated residual variances) against
     the actual RMS error after 0.7 s; measured sd/rms 0.8-3.0 (mu-split 1.8-2.9). An
-    approximate 1-sigma: a factor 4 is what it can promise."""
+    approximate 1-sigma: a factor 4 is what it can promise. (The noise-driven sd, without the
+    parameter term, param_sd={}: that one is tested in test_forces_trust.py.)"""
     df = bench_runs[name, "paper"]
-    out = estimate_forces(df, car).to_frame(index=df.index)
+    out = estimate_forces(df, car, ForceConfig(param_sd={})).to_frame(index=df.index)
     keep = df["t"] >= 0.7
     for est, truth in (("est_fx_fl", ["true_fx_fl"]), ("est_fx_fr", ["true_fx_fr"]),
                        ("est_fy_front", ["true_fy_fl", "true_fy_fr"]),

@@ -69,8 +69,8 @@ STATE = layout("STATE", ("svf", RAW.SIZE * SVF_STATE), ("hold", RAW.SIZE), ("res
 """State vector: SVF states (16 x 4), last valid raw values, per row the running mean of the
 squared a-priori residual, of its lag-1 product and the last residual; the estimate a and P
 (row-major n x n in the first n * n entries); the compensations' state (learnt offsets,
-:data:`contactpatch.estimators._conditioning.CST`); the trust terms' state (layout TRUST); the Kalman
-filter's state and covariance (method kf)."""
+:data:`contactpatch.estimators._conditioning.CST`); the trust terms' state (layout
+TRUST); the Kalman filter's state and covariance (method kf)."""
 
 OUT = layout("OUT", ("a", A.SIZE), ("sd", A.SIZE), ("fz", 4), ("fy", 4), ("lam", 1),
              ("ok", 1), ("sd_noise", A.SIZE), ("nis", 1), ("consistent", 1), module=__name__)

@@ -114,8 +114,8 @@ KF_ROW_SD = {"none": (0.05, 0.05, 0.2, 1.0, 1.0, 1.0, 1.0),
 [rad/s^2]) by sensor profile (docs/forces.md, "Kalman filter": the profiles' noise after the
 filters, floored by the model error seen on clean runs)."""
 
-KF_PROCESS = {"q_fx": 3000.0, "q_fy": 6000.0, "q_beta": 0.01, "q_bax": 0.003, "p0_f": 5000.0,
-              "p0_beta": 0.1, "p0_bax": 0.6}
+KF_PROCESS = {"q_fx": 3000.0, "q_fy": 6000.0, "q_beta": 0.001, "q_bax": 0.003, "p0_f": 5000.0,
+              "p0_beta": 0.03, "p0_bax": 0.6}
 """Method kf: random-walk densities (Fx, Fy [N/sqrt(s)], brake-gain error [1/sqrt(s)], a_x
 offset [m/s^2/sqrt(s)]) and initial sds (forces [N], brake-gain error [-], a_x offset
 [m/s^2]; docs/sensors.md's +-60 mg)."""

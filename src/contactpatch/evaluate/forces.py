@@ -94,6 +94,42 @@ def force_metrics(df: pd.DataFrame, settle: float = SETTLE_S) -> dict:
     return {"channels": channels, "kinds": kinds}
 
 
+def force_coverage(df: pd.DataFrame, settle: float = SETTLE_S, k: float = 2.0) -> dict:
+    """Share of samples whose truth lies inside the estimate +- k sd, per kind of force.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Estimate table with ``t`` [s], ``est_`` force columns, their ``_sd`` columns [N] and
+        the ``true_`` columns (as :func:`force_metrics`).
+    settle : float [s]
+        Time from the first sample left out.
+    k : float [-]
+        Band half-width in sds (2: the 95 % band of docs/methods.md §B4).
+
+    Returns
+    -------
+    dict
+        ``{kind: {"inside": int, "samples": int, "share": float [-]}}`` over all channels of
+        the kind; kinds without sd columns are left out.
+    """
+    t = df["t"].to_numpy(dtype=float)
+    keep = t >= t[0] + settle
+    out = {}
+    for kind in KINDS:
+        inside = samples = 0
+        for est, trs in _present(df, kind):
+            if f"{est}_sd" not in df:
+                continue
+            truth = sum(df[c].to_numpy(dtype=float) for c in trs)[keep]
+            err = np.abs(df[est].to_numpy(dtype=float)[keep] - truth)
+            inside += int(np.sum(err <= k * df[f"{est}_sd"].to_numpy(dtype=float)[keep]))
+            samples += int(err.size)
+        if samples:
+            out[kind] = {"inside": inside, "samples": samples, "share": inside / samples}
+    return out
+
+
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else 0.0
 
