@@ -180,3 +180,43 @@ def test_split_sums_to_the_axle_force_and_param_sd_keys_are_checked(bench_run, c
     assert {"est_forces_nis", "est_forces_consistent"} <= set(frame.columns)
     with pytest.raises(InputError, match="param_sd"):
         ForceConfig(param_sd={"mass": 0.05})
+
+
+def test_kf_close_to_vef_on_clean_seed_runs(bench_run, car):
+    """Method kf on S1-S3, clean, correct parameters: axle Fy e_max <= 5 % and Fx e_max <= 5 %
+    (measured Fx 0.6 / 3.4 / 2.8 %, axle Fy 2.4 / 1.9 / 2.2 %; VEF 0.7 / 2.4 / 2.5 and 2.4 /
+    2.0 / 2.5 %)."""
+    from contactpatch.evaluate.forces import force_metrics
+
+    for name in MANOEUVRES:
+        df = _run(bench_run, name)
+        est = estimate_forces(df, car, ForceConfig(method="kf", kf_noise="none"))
+        k = force_metrics(df.join(est.to_frame(index=df.index)))["kinds"]
+        assert k["fx"]["e_max"] <= 5.0 and k["fy_axle"]["e_max"] <= 5.0, (name, k)
+
+
+def test_kf_bias_state_learns_a_brake_gain_error(bench_run, car):
+    """Brake torques 20 % above the truth, clean brake lane change with preamble: the kf's
+    brake-gain state takes it up (Fx NRMSE measured 2.2 %), VEF has no such state (17.9 %)."""
+    from contactpatch.evaluate.forces import force_metrics
+
+    df = _run(bench_run, "brake-lane-change", preamble="identification", seed=1).copy()
+    for w in WHEELS:
+        df[f"brake_torque_{w}"] = df[f"brake_torque_{w}"] * 1.2
+    nrmse = {}
+    for method in ("kf", "vef"):
+        est = estimate_forces(df, car, ForceConfig(method=method, kf_noise="none"))
+        nrmse[method] = force_metrics(df.join(est.to_frame(index=df.index)))["kinds"]["fx"][
+            "nrmse"]
+    assert nrmse["kf"] <= 4.0 and nrmse["vef"] >= 15.0, nrmse
+
+
+def test_kf_streaming_equals_batch_bitwise(bench_run, car):
+    from contactpatch.estimators.forces import REQUIRED, ForceEstimator
+
+    df = _run(bench_run, "brake-lane-change").iloc[900:1300].reset_index(drop=True)
+    cfg = ForceConfig(method="kf", wheel_hz=50.0)
+    batch = estimate_forces(df, car, cfg)
+    est = ForceEstimator(car, cfg, dt=batch.state.dt)
+    rows = [est.step(rec).fx.copy() for rec in df[list(REQUIRED)].to_dict("records")]
+    assert np.array_equal(np.array(rows), batch.fx)

@@ -70,7 +70,7 @@ def baseline_metrics(df: pd.DataFrame, meta: dict) -> tuple[dict, str]:
     Returns
     -------
     tuple of (dict, str)
-        ``({"fixed 0.99": force_metrics(...), "LS": force_metrics(...)}, note)``, percentages
+        ``({"fixed 0.99": ..., "LS": ..., "KF": force_metrics(...)}, note)``, percentages
         as :func:`~contactpatch.evaluate.forces.force_metrics`; ``({}, reason)`` when the
         sensor channels or the believed parameters are missing or unusable.
     """
@@ -87,9 +87,12 @@ def baseline_metrics(df: pd.DataFrame, meta: dict) -> tuple[dict, str]:
         dt = float(np.median(np.diff(t)))
         lam = -float(np.log(BASELINE_FACTOR)) / dt
         out = {}
+        noise = str(meta.get("noise", "paper")) if isinstance(meta, dict) else "paper"
+        kf_noise = noise if noise in ("none", "paper", "production") else "paper"
         for label, cfg in ((f"fixed {BASELINE_FACTOR:g}",
                             ForceConfig(method="fixed", lam_fixed=lam)),
-                           ("LS", ForceConfig(method="ls"))):
+                           ("LS", ForceConfig(method="ls")),
+                           ("KF", ForceConfig(method="kf", kf_noise=kf_noise))):
             est = estimate_forces(df, vehicle, cfg, switch=switch).to_frame(index=df.index)
             scored = pd.concat([df[[c for c in df.columns if not c.startswith("est_")]], est],
                                axis=1)
@@ -99,7 +102,8 @@ def baseline_metrics(df: pd.DataFrame, meta: dict) -> tuple[dict, str]:
     note = (f"baselines re-run on the same sensor columns with the same believed parameters"
             f"{' and identified values' if switch else ''}: 'fixed {BASELINE_FACTOR:g}' = "
             f"fixed forgetting, factor {BASELINE_FACTOR:g} per sample (lambda {lam:.3g} 1/s, "
-            "MATLAB recursiveLS-typical); 'LS' = memoryless per-sample least squares; the "
+            "MATLAB recursiveLS-typical); 'LS' = memoryless per-sample least squares; 'KF' = "
+            f"the Kalman filter (method kf, row noises of the '{kf_noise}' profile); the "
             "unprefixed columns score this file's est_ columns (VEF by default)")
     return out, note
 
