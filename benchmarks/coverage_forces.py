@@ -8,7 +8,8 @@ and kf. Prints, per (noise, parameters, method): the share of samples inside the
 per force kind (with a Wilson 95 % interval over cases), and the share of cases with Fx e_max
 <= 3.5 % and axle-Fy e_max <= 14 %.
 
-Run: ``python benchmarks/coverage_forces.py [DRAWS]`` (default 10 draws: 60 simulations).
+Run: ``python benchmarks/coverage_forces.py [DRAWS [NOISES]]`` (default 10 draws, paper and
+production: 60 simulations).
 """
 
 from __future__ import annotations
@@ -19,14 +20,19 @@ import numpy as np
 import pandas as pd
 
 from contactpatch.bench.simulate import simulate
-from contactpatch.estimators.forces import ForceConfig, estimate_forces
+from contactpatch.estimators.forces import (
+    PARAM_SD,
+    PARAM_SD_PRODUCTION,
+    ForceConfig,
+    estimate_forces,
+)
 from contactpatch.evaluate.forces import force_coverage, force_metrics
 from contactpatch.vehicle.params import load_vehicle
 
 MANOEUVRES = ("step-steer", "brake-lane-change", "mu-split-lane-change")
 
 
-def main(draws: int = 10) -> None:
+def main(draws: int = 10, noises=("paper", "production")) -> None:
     rng = np.random.default_rng(2012)
     car = load_vehicle()
     rows = []
@@ -35,14 +41,15 @@ def main(draws: int = 10) -> None:
                      1 + rng.uniform(-0.07, 0.07))
         seed = int(rng.integers(0, 1_000_000))
         for name in MANOEUVRES:
-            for noise in ("paper", "production"):
+            for noise in noises:
                 df = simulate(name, noise=noise, seed=seed, preamble="identification").table
                 prod = noise == "production"
                 for params, veh in (("drawn", car.perturbed(m=m, iz=iz, lf=lf)),
                                     ("correct", car)):
                     for method in ("vef", "kf"):
                         cfg = ForceConfig(method=method, kf_noise=noise,
-                                          compensate_attitude=prod, learn_offsets=prod)
+                                          compensate_attitude=prod, learn_offsets=prod,
+                                          param_sd=PARAM_SD_PRODUCTION if prod else PARAM_SD)
                         est = estimate_forces(df, veh, cfg).to_frame(index=df.index)
                         scored = pd.concat([df, est], axis=1)
                         k = force_metrics(scored)["kinds"]
@@ -64,4 +71,5 @@ def main(draws: int = 10) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 10)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 10,
+         tuple(sys.argv[2].split(",")) if len(sys.argv) > 2 else ("paper", "production"))

@@ -77,8 +77,9 @@ def _estimate_cmd(
                                "fixed, ls, vef-freeze."),
     param_sd: str = typer.Option(
         "", "--param-sd", help="Relative sds of the believed parameters for the force sds, "
-        "e.g. m=5%,iz=3.5%,lf=3.5%,rw=1%,brake_gain=10%,drive_gain=2.5% (the defaults; "
-        "unnamed keys keep theirs; 'none' for the noise-driven sd only)."),
+        "e.g. m=5%,iz=3.5%,lf=3.5%,rw=1%,brake_gain=10%,drive_gain=2.5% (the bench "
+        "defaults; production logs add acc_scale=1%,ay_offset=0.15 [m/s^2]); unnamed keys "
+        "keep their defaults; 'none' for the noise-driven sd only."),
     speed_source: str = typer.Option(
         "estimated", help="Speed for the friction estimator: estimated, measured, true."),
     channel_map: Path = typer.Option(None, help="Channel-map TOML for a user's log."),
@@ -144,7 +145,7 @@ def _estimate_cmd(
 
 
 def parse_param_sd(text: str) -> dict | None:
-    """``--param-sd``: ``m=5%,iz=3.5%`` -> the defaults with those replaced (fractions).
+    """``--param-sd``: ``m=5%,iz=3.5%`` -> ``{"m": 0.05, "iz": 0.035}`` (over the defaults).
 
     Parameters
     ----------
@@ -154,8 +155,9 @@ def parse_param_sd(text: str) -> dict | None:
 
     Returns
     -------
-    dict of str to float [-], or None
-        None for the defaults.
+    dict of str to float [-, ay_offset m/s^2], or None
+        The keys given (the runner puts them over the log's defaults); "none": every key 0;
+        None for "".
 
     Raises
     ------
@@ -168,8 +170,8 @@ def parse_param_sd(text: str) -> dict | None:
     if not text:
         return None
     if text.lower() == "none":
-        return {}
-    out = dict(PARAM_SD)
+        return dict.fromkeys(PARAM_SD, 0.0)
+    out = {}
     for item in text.split(","):
         key, sep, val = item.partition("=")
         key = key.strip().lower()

@@ -28,10 +28,12 @@ import math
 from contactpatch._jit import kernel
 from contactpatch.estimators._layout import layout
 
-NPAR = 6
-"""Parameters of the parameter-aware sd: m, Iz, Lf, R_w, brake gain, drive gain."""
+NPAR = 8
+"""Parameters of the parameter-aware sd: m, Iz, Lf, R_w, brake gain, drive gain (relative),
+the accelerometers' common scale factor (relative) and the a_y offset left after the
+compensations (absolute, m/s^2)."""
 
-PAR_NAMES = ("m", "iz", "lf", "rw", "brake_gain", "drive_gain")
+PAR_NAMES = ("m", "iz", "lf", "rw", "brake_gain", "drive_gain", "acc_scale", "ay_offset")
 """Their names (``--param-sd`` keys)."""
 
 TYRE = layout("TYRE", ("fz0", 1), ("pcy1", 1), ("pdy1", 1), ("pdy2", 1), ("pey1", 1),
@@ -59,12 +61,13 @@ GRIP_FLOOR = 0.05
 
 
 @kernel
-def param_sd2(w, a, y_roll, tb, td, veh_m, iz, lf, jw, rw, pf, scale, psd, dd, v, sd2, n):
+def param_sd2(w, a, y, y_roll, tb, td, veh_m, iz, lf, jw, rw, pf, scale, psd, dd, v, sd2, n):
     """Add the parameter-aware variances to sd2 (n) [N^2].
 
-    w (7, n) the regressor, a (n) the estimate, y_roll/tb/td (4) the rolling-resistance,
-    brake and drive torques as used [N m] (brake with the sign of omega; y_roll[4 + i] the
-    change of wheel i's rolling-resistance torque per unit relative change of Lf), pf the RLS gain
+    w (7, n) the regressor, a (n) the estimate, y (7) the outputs, y_roll/tb/td (4) the
+    rolling-resistance, brake and drive torques as used [N m] (brake with the sign of omega;
+    y_roll[4 + i] the change of wheel i's rolling-resistance torque per unit relative change
+    of Lf), pf the RLS gain
     (flat), scale dt/(1 - mu) (RLS) or 1 (LS), psd (6) the relative sds; dd (7), v (n)
     workspaces. Rows 0..2 dense, rows 3..6 one entry each (the wheel rows)."""
     wa0 = 0.0
@@ -99,9 +102,14 @@ def param_sd2(w, a, y_roll, tb, td, veh_m, iz, lf, jw, rw, pf, scale, psd, dd, v
         elif k == 4:    # brake-torque gain
             for i in range(4):
                 dd[3 + i] = -tb[i] / jw
-        else:           # drive-torque gain
+        elif k == 5:    # drive-torque gain
             for i in range(4):
                 dd[3 + i] = td[i] / jw
+        elif k == 6:    # the accelerometers' scale factor
+            dd[0] = y[0]
+            dd[1] = y[1]
+        else:           # the a_y offset [m/s^2]
+            dd[1] = 1.0
         for i in range(n):
             v[i] = w[0, i] * dd[0] + w[1, i] * dd[1] + w[2, i] * dd[2]
         for i in range(4):

@@ -78,7 +78,8 @@ from contactpatch.vehicle.params import VehicleParams, load_vehicle
 
 __all__ = ["ForceConfig", "ForceEstimator", "ForceResult", "ForceSample", "ForceState",
            "estimate_forces", "check_channels", "regressor", "vertical_loads", "DEFAULT_CONFIG",
-           "P0_PUBLISHED", "PARAM_SD", "PARAM_SD_IDENTIFIED", "REQUIRED", "production_log"]
+           "P0_PUBLISHED", "PARAM_SD", "PARAM_SD_IDENTIFIED",
+           "PARAM_SD_PRODUCTION", "REQUIRED", "production_log"]
 
 P0_PUBLISHED = 1000.0 * np.array([5.0, 5.0, 5.0, 5.0, 5e4, 5e4, 1e4])
 """The paper's printed P(0) diagonal [K]; the 7th entry is used only with ``fres=True``."""
@@ -92,12 +93,19 @@ AUTO_MIN_HZ = 2.0
 _METHODS = ("vef", "fixed", "ls", "vef-freeze", "kf")
 
 PARAM_SD = {"m": 0.05, "iz": 0.035, "lf": 0.035, "rw": 0.01, "brake_gain": 0.10,
-            "drive_gain": 0.025}
+            "drive_gain": 0.025, "acc_scale": 0.0, "ay_offset": 0.0}
 """Default relative sds [-] of the believed parameters (docs/forces.md, "Parameter-aware sd"):
 [K]'s robustness errors (m +10 %, Iz +7 %, Lf +7 %) read as 2 sigma; the rolling radius 1 %
 (wear, pressure); the brake-torque gain 10 % and the drive torque 2.5 % (docs/sensors.md's
 +-10 % pressure model and +-5 % engine estimate read as 2 sigma, the brake rounded up for the
-pad friction)."""
+pad friction); the accelerometers' scale and a_y offset 0 (a bench log has none; see
+:data:`PARAM_SD_PRODUCTION`). All relative except ``ay_offset`` [m/s^2]."""
+
+PARAM_SD_PRODUCTION = {**PARAM_SD, "acc_scale": 0.01, "ay_offset": 0.15}
+"""The defaults for a production-profile log: docs/sensors.md's accelerometer scale factor
++-1 % (1 sigma here, misalignment included) and an a_y offset of 0.15 m/s^2 left after the
+compensations (roll gradient believed within ~1 deg/g at 0.7 g and the learnt offset's
+lag)."""
 
 PARAM_SD_IDENTIFIED = {"m": 0.02, "iz": 0.03, "lf": 0.02}
 """Relative sds [-] of identified parameters: the identification's acceptance bounds

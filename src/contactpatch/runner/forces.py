@@ -15,6 +15,7 @@ from contactpatch.estimators.forces import (
     DEFAULT_CONFIG,
     PARAM_SD,
     PARAM_SD_IDENTIFIED,
+    PARAM_SD_PRODUCTION,
     check_channels,
     estimate_forces,
 )
@@ -67,7 +68,8 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
     ident = None
     switch = None
     prod = compensations_on(meta, options)
-    param_sd = dict(PARAM_SD if options.param_sd is None else options.param_sd)
+    # the user's stated sds over the defaults of the log's sensor profile
+    param_sd = {**(PARAM_SD_PRODUCTION if prod else PARAM_SD), **(options.param_sd or {})}
     if options.identify_params:
         ident = identify_parameters(df, options.vehicle, IdentificationConfig(
             compensate_attitude=prod, learn_offsets=prod))
