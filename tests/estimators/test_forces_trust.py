@@ -220,3 +220,14 @@ def test_kf_streaming_equals_batch_bitwise(bench_run, car):
     est = ForceEstimator(car, cfg, dt=batch.state.dt)
     rows = [est.step(rec).fx.copy() for rec in df[list(REQUIRED)].to_dict("records")]
     assert np.array_equal(np.array(rows), batch.fx)
+
+
+def test_param_sd_option_parses_percentages_and_names_the_option():
+    from contactpatch.cli.estimate import parse_param_sd
+
+    assert parse_param_sd("") is None
+    assert parse_param_sd("m=8%, brake_gain=0.05") == {"m": 0.08, "brake_gain": 0.05}
+    assert set(parse_param_sd("none").values()) == {0.0}
+    for bad in ("mass=5%", "m=-1%", "m", "m=abc"):
+        with pytest.raises(InputError, match="param-sd"):
+            parse_param_sd(bad)

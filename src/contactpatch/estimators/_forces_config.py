@@ -236,8 +236,6 @@ def _tyre_cached(path: str, overrides: tuple) -> np.ndarray | None:
     v[_t.TYRE.PEY2] = c("PEY2")
     v[_t.TYRE.PKY1] = abs(c("PKY1"))
     v[_t.TYRE.PKY2] = c("PKY2")
-    v[_t.TYRE.PDX1] = c("PDX1") * c("LMUX")
-    v[_t.TYRE.PDX2] = c("PDX2") * c("LMUX")
     v[_t.TYRE.ON] = 1.0
     if not np.all(np.isfinite(v)) or v[_t.TYRE.PKY2] == 0.0 or v[_t.TYRE.PCY1] == 0.0:
         return None

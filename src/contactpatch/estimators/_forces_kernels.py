@@ -267,7 +267,7 @@ def _trust_terms(sig, w, y, a, pf, fz, veh, cfg, state, lam, method, sd2, sdn2, 
     tyre = cfg[CFG.TYRE:CFG.TYRE + TYRE.SIZE]
     for axle in range(2):
         fy_share[axle] = split_axle(tyre, a[A.FY_AXLE + axle], fz[2 * axle], fz[2 * axle + 1],
-                                    a[2 * axle], a[2 * axle + 1], st, axle)
+                                    st, axle)
 
 
 @kernel

@@ -17,8 +17,8 @@ Three per-sample pieces beside the VEF-RLS update of :mod:`._forces_kernels` (do
   (the windowed chi^2 of one degree of freedom).
 * :func:`split_axle` -- the axle lateral force split between its wheels at a common slip angle
   on the believed tyre's pure-lateral Magic Formula curve (docs/methods.md §A) at each wheel's
-  estimated load, reduced by the wheel's use of its longitudinal grip; the slip angle is found
-  by a warm-started Newton iteration per sample.
+  estimated load; the slip angle is found by a warm-started Newton iteration per sample (a
+  friction-ellipse reduction by the wheels' Fx made the split worse in braking: docs/forces.md).
 """
 
 from __future__ import annotations
@@ -37,10 +37,9 @@ PAR_NAMES = ("m", "iz", "lf", "rw", "brake_gain", "drive_gain", "acc_scale", "ay
 """Their names (``--param-sd`` keys)."""
 
 TYRE = layout("TYRE", ("fz0", 1), ("pcy1", 1), ("pdy1", 1), ("pdy2", 1), ("pey1", 1),
-              ("pey2", 1), ("pky1", 1), ("pky2", 1), ("pdx1", 1), ("pdx2", 1), ("on", 1),
-              module=__name__)
+              ("pey2", 1), ("pky1", 1), ("pky2", 1), ("on", 1), module=__name__)
 """The believed tyre's lateral curve: F'z0 = LFZO FNOMIN [N], the MF coefficients [-] (PKY1
-as |PKY1|), PDX1, PDX2 for the longitudinal peak, and 1.0 when the split uses the tyre."""
+as |PKY1|), and 1.0 when the split uses the tyre."""
 
 ALARM = layout("ALARM", ("alpha_z", 1), ("alpha_w", 1), ("tau_slow", 1), ("floor", 1),
                ("tol", 1), ("ax_gate", 1), ("threshold", 1), module=__name__)
@@ -56,8 +55,6 @@ windowed NIS [-], the last slip angle per axle [rad], the samples seen."""
 SPLIT_ITER = 1
 """Newton iterations per axle and sample (warm-started from the last sample's slip angle: one
 tracks the slowly moving root at 1 kHz; docs/forces.md)."""
-GRIP_FLOOR = 0.05
-"""Smallest lateral grip share left by the longitudinal force (no division by 0)."""
 
 
 @kernel
@@ -183,25 +180,12 @@ def _mf_lateral(tyre, fz, x):
 
 
 @kernel
-def _grip_left(tyre, fz, fx):
-    """Share of the lateral grip the longitudinal force leaves (friction ellipse) [-]."""
-    if fz <= 0.0:
-        return GRIP_FLOOR
-    fz0 = tyre[TYRE.FZ0]
-    dx = (tyre[TYRE.PDX1] + tyre[TYRE.PDX2] * (fz - fz0) / fz0) * fz
-    u = fx / dx
-    return math.sqrt(max(1.0 - u * u, GRIP_FLOOR * GRIP_FLOOR))
-
-
-@kernel
-def split_axle(tyre, fy_axle, fz_l, fz_r, fx_l, fx_r, st, axle):
+def split_axle(tyre, fy_axle, fz_l, fz_r, st, axle):
     """Left wheel's share [-] of the axle lateral force at a common slip angle."""
     fz_sum = fz_l + fz_r
     load_share = fz_l / fz_sum if fz_sum > 0 else 0.5
     if tyre[TYRE.ON] == 0.0 or fy_axle == 0.0 or not math.isfinite(fy_axle):
         return load_share
-    g_l = _grip_left(tyre, fz_l, fx_l)
-    g_r = _grip_left(tyre, fz_r, fx_r)
     target = abs(fy_axle)
     x = st[TRUST.ALPHA + axle]
     if not (x > 0.0 and math.isfinite(x)):
@@ -209,11 +193,9 @@ def split_axle(tyre, fy_axle, fz_l, fz_r, fx_l, fx_r, st, axle):
     f_l = 0.0
     f_r = 0.0
     for _ in range(SPLIT_ITER):
-        f_l, d_l, pk_l = _mf_lateral(tyre, fz_l, x)
-        f_r, d_r, pk_r = _mf_lateral(tyre, fz_r, x)
-        f_l *= g_l
-        f_r *= g_r
-        slope = d_l * g_l + d_r * g_r
+        f_l, d_l, _ = _mf_lateral(tyre, fz_l, x)
+        f_r, d_r, _ = _mf_lateral(tyre, fz_r, x)
+        slope = d_l + d_r
         if target >= f_l + f_r and slope <= 0.0:
             break   # at or past the peak: keep the peak's split
         if slope <= 0.0:
