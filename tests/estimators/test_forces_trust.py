@@ -154,17 +154,19 @@ def _wheel_fy_emax(df, est):
 
 @pytest.mark.parametrize("name", ["step-steer", "brake-lane-change"])
 def test_tyre_curve_split_wheel_fy_within_8_percent(bench_run, car, name):
-    """Per-wheel Fy e_max, clean, correct parameters: the split at a common slip angle on the
-    believed tyre's curve; measured 2.95 % / 7.9 % (the load split: 9.1 / 9.5 %), and it beats
-    the load split."""
+    """Per-wheel Fy e_max, clean, correct parameters, the default split (front axle at a common
+    slip angle on the believed tyre's curve, rear by the loads): measured 5.0 % / 5.7 % (the
+    load split: 9.1 / 9.5 %; the tyre curve on both axles: 3.0 / 6.4 %), and it beats the
+    load split."""
     df = _run(bench_run, name)
     tyre = _wheel_fy_emax(df, estimate_forces(df, car))
     load = _wheel_fy_emax(df, estimate_forces(df, car, ForceConfig(split="load")))
-    assert tyre <= 8.0 and tyre < load, (tyre, load)
+    both = _wheel_fy_emax(df, estimate_forces(df, car, ForceConfig(split="tyre")))
+    assert tyre <= 8.0 and tyre < load and both <= 8.0, (tyre, load, both)
 
 
 @pytest.mark.xfail(strict=True, reason="mu-split: the believed tyre has mu 1 on both sides "
-                   "(truth 0.3 left, 0.8 right); per-wheel Fy e_max 17.0 % (load split 16.9 %)")
+                   "(truth 0.3 left, 0.8 right); per-wheel Fy e_max 17.4 % (load split 16.9 %)")
 def test_tyre_curve_split_wheel_fy_within_8_percent_on_mu_split(bench_run, car):
     df = _run(bench_run, "mu-split-lane-change")
     assert _wheel_fy_emax(df, estimate_forces(df, car)) <= 8.0

@@ -113,9 +113,12 @@ class ForceConfig:
         Relative sds of the believed parameters (keys of :data:`PARAM_SD`; missing keys 0);
         their first-order effect ``J_p Sigma_p J_p^T`` is added to every ``_sd``. None: the
         defaults :data:`PARAM_SD`; ``{}``: the noise-driven sd only.
-    split : {"tyre", "load"}
+    split : {"tyre-front", "tyre", "load"}
         Split of the axle lateral forces between the wheels: at a common slip angle on the
-        believed tyre's curve (default), or in the ratio of the loads (the seed's method).
+        believed tyre's curve at the front axle and by the loads at the rear (default), on
+        the tyre's curve at both axles, or in the ratio of the loads (the seed's method).
+        Per axle, the tyre curve is better at the front on S1-S3 and at the rear only on S1
+        (docs/forces.md).
     alarm_tol : float [-]
         Consistency test: the relative mismatch of the longitudinal balance tolerated (model
         error allowance), as a share of sum |Fx|.
@@ -152,7 +155,7 @@ class ForceConfig:
     tau_offset: float = TAU_OFFSET
     tau_offset_ax: float = TAU_OFFSET_AX
     param_sd: dict | None = None
-    split: str = "tyre"
+    split: str = "tyre-front"
     alarm_tol: float = 0.05
     alarm_floor: float = 150.0
     alarm_threshold: float = 4.0
@@ -166,8 +169,8 @@ class ForceConfig:
         if self.method == "kf" and (self.fres or self.kf_noise not in KF_ROW_SD):
             raise InputError(f"method kf: fres must be off and kf_noise one of "
                              f"{', '.join(KF_ROW_SD)} (got {self.kf_noise})", channel="kf_noise")
-        if self.split not in ("tyre", "load"):
-            raise InputError(f"lateral split '{self.split}'; choose tyre, load",
+        if self.split not in ("tyre", "tyre-front", "load"):
+            raise InputError(f"lateral split '{self.split}'; choose tyre, tyre-front, load",
                              channel="split")
         for key, val in (self.param_sd or {}).items():
             if key not in _t.PAR_NAMES or not (val >= 0.0 and math.isfinite(val)):

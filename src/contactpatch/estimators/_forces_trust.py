@@ -39,7 +39,8 @@ PAR_NAMES = ("m", "iz", "lf", "rw", "brake_gain", "drive_gain", "acc_scale", "ay
 TYRE = layout("TYRE", ("fz0", 1), ("pcy1", 1), ("pdy1", 1), ("pdy2", 1), ("pey1", 1),
               ("pey2", 1), ("pky1", 1), ("pky2", 1), ("on", 1), module=__name__)
 """The believed tyre's lateral curve: F'z0 = LFZO FNOMIN [N], the MF coefficients [-] (PKY1
-as |PKY1|), and 1.0 when the split uses the tyre."""
+as |PKY1|), and 1.0 when the split uses the tyre on both axles, 2.0 on the front axle only
+(the rear by the loads), 0.0 never."""
 
 ALARM = layout("ALARM", ("alpha_z", 1), ("alpha_w", 1), ("tau_slow", 1), ("floor", 1),
                ("tol", 1), ("ax_gate", 1), ("threshold", 1), module=__name__)
@@ -184,7 +185,8 @@ def split_axle(tyre, fy_axle, fz_l, fz_r, st, axle):
     """Left wheel's share [-] of the axle lateral force at a common slip angle."""
     fz_sum = fz_l + fz_r
     load_share = fz_l / fz_sum if fz_sum > 0 else 0.5
-    if tyre[TYRE.ON] == 0.0 or fy_axle == 0.0 or not math.isfinite(fy_axle):
+    on = tyre[TYRE.ON]
+    if on == 0.0 or (on == 2.0 and axle == 1) or fy_axle == 0.0 or not math.isfinite(fy_axle):
         return load_share
     target = abs(fy_axle)
     x = st[TRUST.ALPHA + axle]

@@ -228,8 +228,10 @@ class ForceEstimator:
         """
         self._vehicle = vehicle
         self._cfg[span(_k.CFG, "veh")] = _k.vehicle_vector(vehicle)
-        tyre = _tyre_vector(vehicle) if self._config.split == "tyre" else None
+        tyre = _tyre_vector(vehicle) if self._config.split != "load" else None
         self._cfg[span(_k.CFG, "tyre")] = tyre if tyre is not None else 0.0
+        if tyre is not None and self._config.split == "tyre-front":
+            self._cfg[_k.CFG.TYRE + _t.TYRE.ON] = 2.0
 
     def set_param_sd(self, param_sd: dict) -> None:
         """Change the relative sds of the believed parameters (e.g. after identification).
