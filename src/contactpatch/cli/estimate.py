@@ -74,6 +74,7 @@ def _estimate_cmd(
         "", help="Perturb the parameters the estimator believes, e.g. m=+10%,Iz=+7%,Lf=+7%."),
     identify_params: bool = typer.Option(False, help="Identify m, Iz, Lf online first."),
     method: str = typer.Option("vef", "--method", help="Force estimator: vef (default), "
+                               "kf (Kalman filter with brake-gain and ax-offset states), "
                                "fixed, ls, vef-freeze."),
     param_sd: str = typer.Option(
         "", "--param-sd", help="Relative sds of the believed parameters for the force sds, "
@@ -98,8 +99,8 @@ def _estimate_cmd(
     if (out_file is None) == (out_dir is None):
         raise InputError("give --out FILE (one log) or --out-dir DIR (many logs)")
     psd = parse_param_sd(param_sd)
-    if method not in ("vef", "fixed", "ls", "vef-freeze"):
-        raise InputError(f"--method {method}: choose vef, fixed, ls, vef-freeze",
+    if method not in ("vef", "kf", "fixed", "ls", "vef-freeze"):
+        raise InputError(f"--method {method}: choose vef, kf, fixed, ls, vef-freeze",
                          channel="method")
     if out_dir is not None:
         if psd is not None or method != "vef":

@@ -13,6 +13,7 @@ import pandas as pd
 
 from contactpatch.estimators.forces import (
     DEFAULT_CONFIG,
+    KF_ROW_SD,
     PARAM_SD,
     PARAM_SD_IDENTIFIED,
     PARAM_SD_PRODUCTION,
@@ -75,8 +76,11 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
             compensate_attitude=prod, learn_offsets=prod))
         switch = (ident.t_freeze, ident.vehicle, _identified_sd(param_sd, ident,
                                                                 options.vehicle))
+    noise = str(meta.get("noise", "")) if isinstance(meta, dict) else ""
+    kf_noise = noise if noise in KF_ROW_SD else ("production" if prod else "paper")
     config = dataclasses.replace(DEFAULT_CONFIG, method=options.force_method, param_sd=param_sd,
-                                 compensate_attitude=prod, learn_offsets=prod)
+                                 compensate_attitude=prod, learn_offsets=prod,
+                                 kf_noise=kf_noise)
     est = estimate_forces(df, options.vehicle, config, switch=switch)
     frame = est.to_frame(index=df.index)
     if ident is not None:
