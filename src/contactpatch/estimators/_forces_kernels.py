@@ -238,13 +238,12 @@ def _write_row(out, k, a, sd2, sdn2, fz, lam, ok, n, fy_share, nis, consistent):
 
 
 @kernel
-def _trust_terms(sig, w, y, a, pf, fz, veh, cfg, state, lam, method, sd2, sdn2, fy_share,
-                 work, n):
+def _trust_terms(sig, w, y, a, pf, fz, veh, dt, psd, tyre, st, lam, method, sd2, sdn2,
+                 fy_share, work, n):
     """The parameter-aware variance added to sd2 (sdn2 keeps the noise part), the left shares
     of the axle lateral forces. work (23 + n): y_roll and its Lf change, tb, td (4 each),
     dd (7), v (n)."""
     rw, jw, fr = veh[VEH.RW], veh[VEH.JW], veh[VEH.F_ROLL]
-    dt = cfg[CFG.PRM + PRM.DT]
     for i in range(n):
         sdn2[i] = sd2[i]
     # the static load moved per unit relative change of Lf: -/+ m g Lf / (2 L) front/rear
@@ -260,11 +259,8 @@ def _trust_terms(sig, w, y, a, pf, fz, veh, cfg, state, lam, method, sd2, sdn2, 
         scale = dt / (1.0 - mu)
     else:
         scale = 1.0
-    st = state[STATE.TRUST:STATE.TRUST + TRUST.SIZE]
-    param_sd2(w, a, y, work[0:8], work[8:12], work[12:16], veh[VEH.M], veh[VEH.IZ], veh[VEH.LF],
-              jw, rw, pf, scale, cfg[CFG.PSD:CFG.PSD + NPAR], work[16:23], work[23:23 + n],
+    param_sd2(w, a, y, work, veh[VEH.M], veh[VEH.IZ], veh[VEH.LF], jw, rw, pf, scale, psd,
               sd2, n)
-    tyre = cfg[CFG.TYRE:CFG.TYRE + TYRE.SIZE]
     for axle in range(2):
         fy_share[axle] = split_axle(tyre, a[A.FY_AXLE + axle], fz[2 * axle], fz[2 * axle + 1],
                                     st, axle)
@@ -352,6 +348,8 @@ def _forces_loop(raw, cfg, state, out, n, method, n_dense, refill_on_change):
     work = np.zeros(23 + n)
     st = state[STATE.TRUST:STATE.TRUST + TRUST.SIZE]
     alarm = cfg[CFG.ALARM:CFG.ALARM + ALARM.SIZE]
+    psd = cfg[CFG.PSD:CFG.PSD + NPAR]
+    tyre = cfg[CFG.TYRE:CFG.TYRE + TYRE.SIZE]
     _fill_w(w, 0.0, veh, n > A.FRES)
     delta_w = np.nan
     for k in range(raw.shape[0]):
@@ -378,8 +376,8 @@ def _forces_loop(raw, cfg, state, out, n, method, n_dense, refill_on_change):
             kp = state[STATE.KP:STATE.KP + NX * NX]
             for i in range(n):
                 sd[i] = kp[NX * i + i]
-        _trust_terms(sig, w, y, a, pf, fz, veh, cfg, state, lam, method, sd, sdn, fy_share,
-                     work, n)
+        _trust_terms(sig, w, y, a, pf, fz, veh, dt, psd, tyre, st, lam, method, sd, sdn,
+                     fy_share, work, n)
         nis, consistent = parity(w, y, veh[VEH.M], veh[VEH.LF], veh[VEH.LR], veh[VEH.IZ],
                                  veh[VEH.JW], veh[VEH.RW], st, alarm, ok and n < A.FRES + 1)
         _write_row(out, k, a, sd, sdn, fz, lam, ok, n, fy_share, nis, consistent)

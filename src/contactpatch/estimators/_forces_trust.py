@@ -59,15 +59,14 @@ tracks the slowly moving root at 1 kHz; docs/forces.md)."""
 
 
 @kernel
-def param_sd2(w, a, y, y_roll, tb, td, veh_m, iz, lf, jw, rw, pf, scale, psd, dd, v, sd2, n):
+def param_sd2(w, a, y, work, veh_m, iz, lf, jw, rw, pf, scale, psd, sd2, n):
     """Add the parameter-aware variances to sd2 (n) [N^2].
 
-    w (7, n) the regressor, a (n) the estimate, y (7) the outputs, y_roll/tb/td (4) the
-    rolling-resistance, brake and drive torques as used [N m] (brake with the sign of omega;
-    y_roll[4 + i] the change of wheel i's rolling-resistance torque per unit relative change
-    of Lf), pf the RLS gain
-    (flat), scale dt/(1 - mu) (RLS) or 1 (LS), psd (6) the relative sds; dd (7), v (n)
-    workspaces. Rows 0..2 dense, rows 3..6 one entry each (the wheel rows)."""
+    w (7, n) the regressor, a (n) the estimate, y (7) the outputs; work (23 + n): [0:4] the
+    rolling-resistance torques, [4:8] their change per unit relative change of Lf, [8:12] the
+    brake torques with the sign of omega, [12:16] the drive torques [N m], then workspace; pf
+    the RLS gain (flat), scale dt/(1 - mu) (RLS) or 1 (LS), psd (NPAR) the sds. Rows 0..2
+    dense, rows 3..6 one entry each (the wheel rows)."""
     wa0 = 0.0
     wa1 = 0.0
     wa2 = 0.0
@@ -82,40 +81,40 @@ def param_sd2(w, a, y, y_roll, tb, td, veh_m, iz, lf, jw, rw, pf, scale, psd, dd
         if sig == 0.0:
             continue
         for r in range(7):
-            dd[r] = 0.0
+            work[16 + r] = 0.0
         if k == 0:      # m: rows a_x, a_y scale 1/m; the rolling resistance scales with m
-            dd[0] = wa0
-            dd[1] = wa1
+            work[16] = wa0
+            work[17] = wa1
             for i in range(4):
-                dd[3 + i] = -y_roll[i] / jw
+                work[19 + i] = -work[i] / jw
         elif k == 1:    # Iz: the yaw row scales 1/Iz
-            dd[2] = wa2
+            work[18] = wa2
         elif k == 2:    # Lf (Lr = L - Lf): the yaw row's lever arms, the static loads
-            dd[2] = -(lf / iz) * (s * (a[0] + a[1]) + c * a[4] + a[5])
+            work[18] = -(lf / iz) * (s * (a[0] + a[1]) + c * a[4] + a[5])
             for i in range(4):
-                dd[3 + i] = -y_roll[4 + i] / jw
+                work[19 + i] = -work[4 + i] / jw
         elif k == 3:    # R_w: the wheel rows R/J and the rolling-resistance torque
             for i in range(4):
-                dd[3 + i] = -y_roll[i] / jw - (rw / jw) * a[i]
+                work[19 + i] = -work[i] / jw - (rw / jw) * a[i]
         elif k == 4:    # brake-torque gain
             for i in range(4):
-                dd[3 + i] = -tb[i] / jw
+                work[19 + i] = -work[8 + i] / jw
         elif k == 5:    # drive-torque gain
             for i in range(4):
-                dd[3 + i] = td[i] / jw
+                work[19 + i] = work[12 + i] / jw
         elif k == 6:    # the accelerometers' scale factor
-            dd[0] = y[0]
-            dd[1] = y[1]
+            work[16] = y[0]
+            work[17] = y[1]
         else:           # the a_y offset [m/s^2]
-            dd[1] = 1.0
+            work[17] = 1.0
         for i in range(n):
-            v[i] = w[0, i] * dd[0] + w[1, i] * dd[1] + w[2, i] * dd[2]
+            work[23 + i] = w[0, i] * work[16] + w[1, i] * work[17] + w[2, i] * work[18]
         for i in range(4):
-            v[i] += w[3 + i, i] * dd[3 + i]
+            work[23 + i] += w[3 + i, i] * work[19 + i]
         for i in range(n):
             acc = 0.0
             for j in range(n):
-                acc += pf[n * i + j] * v[j]
+                acc += pf[n * i + j] * work[23 + j]
             x = acc * scale * sig
             sd2[i] += x * x
 
