@@ -233,3 +233,15 @@ def test_param_sd_option_parses_percentages_and_names_the_option():
     for bad in ("mass=5%", "m=-1%", "m", "m=abc"):
         with pytest.raises(InputError, match="param-sd"):
             parse_param_sd(bad)
+
+
+@pytest.mark.xfail(strict=True, reason="paper noise, correct parameters: Fx e_max 13.7 / 17.1 "
+                   "/ 7.1 % on S1-S3 seed 0 (noise peaks); on 24 kh2012-like cases 25 % are "
+                   "within 3.5 % Fx and 14 % axle Fy (docs/forces.md), target >= 95 %")
+def test_paper_noise_seeds_within_the_papers_3_5_and_14_percent(bench_run, car):
+    from contactpatch.evaluate.forces import force_metrics
+
+    for name in MANOEUVRES:
+        df = _run(bench_run, name, "paper")
+        k = force_metrics(df.join(estimate_forces(df, car).to_frame(index=df.index)))["kinds"]
+        assert k["fx"]["e_max"] <= 3.5 and k["fy_axle"]["e_max"] <= 14.0, (name, k)
