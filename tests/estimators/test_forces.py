@@ -77,8 +77,9 @@ def synth(car):
 
 
 # the synthetic log's forces move from t = 0: fixed filters (no automatic wheel cut-off, whose
-# first 0.5 s run at 2 Hz), all channels through the 50 Hz filter as in METHODS.md §B
-SYNTH_KW = {"wheel_hz": 50.0, "yaw_hz": 50.0, "filter_all": True}
+# first 0.5 s run at 2 Hz), all channels through the 50 Hz filter as in METHODS.md §B; the
+# synthetic truth splits Fy by the loads, so the exact model here is split="load"
+SYNTH_KW = {"wheel_hz": 50.0, "yaw_hz": 50.0, "filter_all": True, "split": "load"}
 SYNTH = ForceConfig(**SYNTH_KW)
 
 
