@@ -369,6 +369,10 @@ _CHANNEL_PATTERNS: list[tuple[str, ChannelInfo]] = [
     (rf"true_abs_active_{_W}", ChannelInfo("1", "-", "1 while ABS modulates the wheel")),
     (r"est_forces_valid", ChannelInfo("1", "-", "False where the force update was skipped "
                                       "(invalid sample; estimates held)")),
+    (r"est_forces_nis", ChannelInfo("1", "-", "windowed normalised innovation of the "
+                                    "force consistency test, >= 0")),
+    (r"est_forces_consistent", ChannelInfo("1", "-", "False while the sensors are not "
+                                           "explained by the believed model")),
     (r"est_speed_valid", ChannelInfo("1", "-", "0 where an input sample was missing "
                                      "(non-finite; estimate held over / predicted)")),
     (rf"est_friction_valid_{_W}",
