@@ -132,10 +132,11 @@ def _estimate_cmd(
         # an estimator does not know the file: name it here
         raise InputError(exc.detail, file=file, line=exc.line, channel=exc.channel) from None
     meta = dict(meta)
-    meta["estimate"] = {"what": families, "param_error": perr, "force_method": method,
-                        "param_sd": psd,
+    meta["estimate"] = {"what": families, "param_error": perr,
                         "identify_params": identify_params, "speed_source": speed_source,
                         "vehicle_believed": params.to_dict(), "input": str(file)}
+    if method != "vef" or psd is not None:  # recorded when not the defaults
+        meta["estimate"].update(force_method=method, param_sd=psd)
     ident = result.attrs.get("identification")
     if ident is not None:
         meta["estimate"]["identification"] = ident
