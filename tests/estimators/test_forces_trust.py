@@ -104,7 +104,7 @@ def test_consistency_alarm_quiet_on_clean_runs(bench_run, car, noise):
 def test_consistency_alarm_fires_within_1s_on_20_percent_mass_error(bench_run, car, noise):
     """Believed m +20 %: the balance m a_x = sum Fx shows it once the car accelerates (the
     preamble's 2 m/s^2 from 0.2 s): the alarm fires within 1 s of |a_x| > 1 m/s^2 (measured
-    0.2-0.8 s)."""
+    0.26-0.38 s)."""
     for name in MANOEUVRES:
         df = _run(bench_run, name, noise, preamble="identification", seed=1)
         t = df["t"].to_numpy()
@@ -117,9 +117,7 @@ def test_consistency_alarm_fires_within_1s_on_20_percent_mass_error(bench_run, c
 def test_consistency_alarm_fires_within_1s_on_20_percent_brake_gain_error(bench_run, car,
                                                                           noise):
     """Brake torques 20 % above the truth (a wrong believed brake gain): the alarm fires
-    within 1 s of the first brake torque above 100 N m (measured 0.35-0.6 s; mu-split 1.1-1.3
-    s in the seed run, where the low-mu wheels carry little brake force, within 1 s in the
-    preamble runs)."""
+    within 1 s of the first brake torque above 100 N m (measured 0.27-0.36 s)."""
     for name in ("brake-lane-change", "mu-split-lane-change"):
         df = _run(bench_run, name, noise, preamble="identification", seed=1)
         moved = df.copy()
@@ -131,8 +129,9 @@ def test_consistency_alarm_fires_within_1s_on_20_percent_brake_gain_error(bench_
         assert _first_alarm_after(df, est, onset) <= 1.0, (name, noise, float(est.nis.max()))
 
 
-@pytest.mark.xfail(strict=True, reason="production sensors: the alarm fires on 18 % of the "
-                   "clean samples of S1-S3 and their preamble runs (measured; with a floor "
+@pytest.mark.xfail(strict=True, reason="production sensors: the alarm fires on 19 % (4-36 % "
+                   "per run) of the clean samples of S1-S3 and their preamble runs (measured; "
+                   "with a floor "
                    "300 N, tol 3 %, threshold 6 it is 1.3 %, but then a 20 % mass error is "
                    "missed); target < 1 %")
 def test_consistency_alarm_false_alarms_below_1_percent_with_production_sensors(bench_run,
