@@ -82,7 +82,8 @@ class ForceResult:
     fy_axle : numpy.ndarray, shape (N, 2) [N]
         Front and rear axle sums of the wheel-frame lateral forces, positive to the left.
     fy : numpy.ndarray, shape (N, 4) [N]
-        Per-wheel lateral forces: the axle force split by the estimated loads.
+        Per-wheel lateral forces: the axle force split between its wheels (``split``: the
+        believed tyre's curve at the front, the loads at the rear, by default).
     fz : numpy.ndarray, shape (N, 4) [N]
         Quasi-static vertical loads, positive pressing on the road.
     fres : numpy.ndarray, shape (N,) [N], or None
@@ -216,7 +217,7 @@ class ForceSample:
 
     fx = property(lambda self: self._row[_FX], doc="(4,) [N] ISO-W, positive traction")
     fy_axle = property(lambda self: self._row[_FY_AXLE], doc="(2,) [N] front, rear; left +")
-    fy = property(lambda self: self._row[_FY], doc="(4,) [N] axle Fy split by load")
+    fy = property(lambda self: self._row[_FY], doc="(4,) [N] per-wheel Fy, left +")
     fz = property(lambda self: self._row[_FZ], doc="(4,) [N] quasi-static loads")
     fres = property(lambda self: float(self._row[_FRES]) if self._fres else None,
                     doc="[N] F_res, or None")
