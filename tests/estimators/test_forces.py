@@ -77,8 +77,9 @@ def synth(car):
 
 
 # the synthetic log's forces move from t = 0: fixed filters (no automatic wheel cut-off, whose
-# first 0.5 s run at 2 Hz), all channels through the 50 Hz filter as in METHODS.md §B
-SYNTH_KW = {"wheel_hz": 50.0, "yaw_hz": 50.0, "filter_all": True}
+# first 0.5 s run at 2 Hz), all channels through the 50 Hz filter as in METHODS.md §B; the
+# synthetic truth splits Fy by the loads, so the exact model here is split="load"
+SYNTH_KW = {"wheel_hz": 50.0, "yaw_hz": 50.0, "filter_all": True, "split": "load"}
 SYNTH = ForceConfig(**SYNTH_KW)
 
 
@@ -432,9 +433,10 @@ def test_wheel_lateral_forces_against_bench_truth(bench_runs, car, name):
     differ from the Fz shares; on mu-split the two sides also have different friction), so
     the per-wheel error is several times the axle error: measured e_max 9.14/9.49/16.87 %
     (axle 2.42/1.97/2.48 %); bounds WHEEL_FY_BOUND (+15 %). The split sums back to the axle
-    force exactly."""
+    force exactly. (The seed's split, ``split="load"``; the default tyre-curve split is
+    tested in test_forces_trust.py.)"""
     df = bench_runs[name, "none"]
-    est = estimate_forces(df, car).to_frame(index=df.index)
+    est = estimate_forces(df, car, ForceConfig(split="load")).to_frame(index=df.index)
     e, nrmse = _wheel_emax(df, est, "fy")
     assert e <= WHEEL_FY_BOUND[name], (e, nrmse)
     k = _kinds(df, car)
@@ -492,9 +494,10 @@ def test_vertical_loads_match_methods_formula_independently(car):
 def test_sd_columns_within_factor_4_of_actual_error_under_noise(bench_runs, car, name):
     """The _sd columns (sandwich covariance with AR(1)-inflated residual variances) against
     the actual RMS error after 0.7 s; measured sd/rms 0.8-3.0 (mu-split 1.8-2.9). An
-    approximate 1-sigma: a factor 4 is what it can promise."""
+    approximate 1-sigma: a factor 4 is what it can promise. (The noise-driven sd, without the
+    parameter term, param_sd={}: that one is tested in test_forces_trust.py.)"""
     df = bench_runs[name, "paper"]
-    out = estimate_forces(df, car).to_frame(index=df.index)
+    out = estimate_forces(df, car, ForceConfig(param_sd={})).to_frame(index=df.index)
     keep = df["t"] >= 0.7
     for est, truth in (("est_fx_fl", ["true_fx_fl"]), ("est_fx_fr", ["true_fx_fr"]),
                        ("est_fy_front", ["true_fy_fl", "true_fy_fr"]),

@@ -21,9 +21,13 @@ P(0) is the paper's printed diagonal :data:`P0_PUBLISHED` (its 7th entry only wi
 Standard deviations (``_sd`` columns): with forgetting rate lambda and row noise variances
 sigma_r^2, ``cov(a_hat) ~= dt/(2 lambda) P (sum_r sigma_r^2 w_r^T w_r) P`` (sandwich form), with
 sigma_r^2 an exponentially weighted mean (time constant ``sd_tau``) of each row's squared
-a-priori residual times the AR(1) factor (1 + rho)/(1 - rho) of its lag-1 autocorrelation. They
-are the noise-driven part only: a bias from wrong parameters or model error is not in them.
-Per-wheel lateral forces are the axle force split in the ratio of the estimated loads.
+a-priori residual times the AR(1) factor (1 + rho)/(1 - rho) of its lag-1 autocorrelation: the
+noise-driven part. Added to it, the believed parameters' part ``J_p Sigma_p J_p^T``
+(:mod:`contactpatch.estimators._forces_trust`, docs/forces.md). The redundant row gives the
+consistency test (``est_forces_consistent``). Per-wheel lateral forces: the axle force split at
+a common slip angle on the believed tyre's curve (or, ``split="load"``, by the loads). Method
+``kf`` is a Kalman filter on the same rows with bias states for the brake gain and the a_x
+offset.
 
 Invalid samples: a non-finite value in any used channel holds that channel (its last valid
 value, or its filter's state), skips the RLS update (estimates held) and sets
@@ -36,21 +40,19 @@ docs/notes/forces.md. The kernels are in :mod:`contactpatch.estimators._forces_k
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import operator
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from contactpatch.errors import InputError
 from contactpatch.estimators import _forces_kernels as _k
+from contactpatch.estimators import _forces_trust as _t
 from contactpatch.estimators._conditioning import (
     RAW,
     RAW_CHANNELS,
-    SVF_HZ,
-    TAU_OFFSET,
-    TAU_OFFSET_AX,
     check_channels,
     choose_wheel_cutoff,
     compensation_vector,
@@ -59,6 +61,19 @@ from contactpatch.estimators._conditioning import (
     raw_matrix,
     rerun_filters,
     sample_time,
+)
+from contactpatch.estimators._forces_config import (
+    _METHOD_ID,
+    _RLS_MODE,
+    KF_PROCESS,
+    KF_ROW_SD,
+    PARAM_SD,
+    PARAM_SD_IDENTIFIED,
+    PARAM_SD_PRODUCTION,
+    ForceConfig,
+    _alarm_vector,
+    _kf_vector,
+    _tyre_vector,
 )
 from contactpatch.estimators._forces_results import (
     ForceResult,
@@ -75,7 +90,8 @@ from contactpatch.vehicle.params import VehicleParams, load_vehicle
 
 __all__ = ["ForceConfig", "ForceEstimator", "ForceResult", "ForceSample", "ForceState",
            "estimate_forces", "check_channels", "regressor", "vertical_loads", "DEFAULT_CONFIG",
-           "P0_PUBLISHED", "REQUIRED", "production_log"]
+           "P0_PUBLISHED", "PARAM_SD", "PARAM_SD_IDENTIFIED",
+           "PARAM_SD_PRODUCTION", "KF_ROW_SD", "KF_PROCESS", "REQUIRED", "production_log"]
 
 P0_PUBLISHED = 1000.0 * np.array([5.0, 5.0, 5.0, 5.0, 5e4, 5e4, 1e4])
 """The paper's printed P(0) diagonal [K]; the 7th entry is used only with ``fres=True``."""
@@ -85,95 +101,6 @@ REQUIRED = RAW_CHANNELS
 
 AUTO_MIN_HZ = 2.0
 """Cut-off [Hz] of the wheel filters before the automatic choice (safe whatever the noise)."""
-
-_METHODS = ("vef", "fixed", "ls", "vef-freeze")
-_RLS_MODE = {"vef": "vef", "fixed": "fixed", "ls": "vef", "vef-freeze": "vef-freeze"}
-
-
-@dataclass(frozen=True)
-class ForceConfig:
-    """Settings of the force estimator (defaults: docs/notes/forces.md, "Defaults").
-
-    Parameters
-    ----------
-    method : {"vef", "fixed", "ls", "vef-freeze"}
-        Bounded-gain variable forgetting [K]; fixed forgetting at ``lam_fixed``; memoryless
-        per-sample least squares; bounded-gain forgetting with P frozen above k0.
-    lam0 : float [1/s]
-        Maximum forgetting rate of the bounded-gain law (docs/methods.md §C eq 18).
-    k0 : float [unit of P]
-        Gain bound of that law.
-    lam_fixed : float [1/s]
-        Forgetting rate of method "fixed".
-    fres : bool
-        Estimate the 7th unknown F_res.
-    svf_hz : float [Hz]
-        Cut-off of the state-variable filter (docs/methods.md §B).
-    yaw_hz : float or None [Hz]
-        Cut-off of the yaw-rate filter, whose derivative is r_dot (None: svf_hz).
-    wheel_hz : float, "auto" or None [Hz]
-        Cut-off of the wheel-speed filters, whose derivatives are omega_dot (None: svf_hz;
-        "auto": chosen from the wheel-speed noise of the first ``noise_window`` seconds).
-    filter_all : bool
-        Pass a_x, a_y, delta and the torques through the svf_hz filter too (equal delay on every
-        row); otherwise they are used as measured.
-    sd_tau : float [s]
-        Time constant of the residual-variance estimate.
-    p0_scale : float [-]
-        Multiplies the published P(0).
-    noise_window : float [s]
-        Length of the start of the log that decides the automatic wheel cut-off.
-    fx_noise_tol : float [N]
-        Target Fx noise of the automatic wheel cut-off.
-    compensate_attitude : bool
-        Invert the accelerometers' quasi-static roll and pitch (the believed vehicle's
-        ``roll_gradient``, ``pitch_gradient``) and refer them from the cluster
-        (``esc_position``) to the CoG, as a production ESC does (docs/sensors.md). Off by
-        default: a `none` or `paper` log has no gravity in its accelerometers; the runner
-        switches it on for production logs.
-    learn_offsets : bool
-        Learn the yaw-rate and ay offsets online while driving straight and the ax offset
-        against the wheel speeds' derivative in free rolling (from zero; until the first
-        straight samples the offsets are 0, i.e. uncompensated; docs/sensors.md).
-    tau_offset : float [s]
-        Time constant of the learnt yaw-rate and ay offsets.
-    tau_offset_ax : float [s]
-        Time constant of the learnt ax offset.
-
-    Raises
-    ------
-    ValueError
-        For an unknown method.
-    """
-
-    method: str = "vef"
-    lam0: float = 400.0
-    k0: float = 4e8
-    lam_fixed: float = 10.05
-    fres: bool = False
-    svf_hz: float = SVF_HZ
-    yaw_hz: float | None = 20.0
-    wheel_hz: float | str | None = "auto"
-    filter_all: bool = False
-    sd_tau: float = 0.5
-    p0_scale: float = 1.0
-    noise_window: float = 0.5
-    fx_noise_tol: float = 5.0
-    compensate_attitude: bool = False
-    learn_offsets: bool = False
-    tau_offset: float = TAU_OFFSET
-    tau_offset_ax: float = TAU_OFFSET_AX
-
-    def __post_init__(self):
-        if self.method not in _METHODS:
-            raise InputError(f"force estimator method '{self.method}'; choose "
-                             f"{', '.join(_METHODS)}", channel="method")
-
-    @property
-    def n_unknowns(self) -> int:
-        """6, or 7 with F_res."""
-        return 7 if self.fres else 6
-
 
 DEFAULT_CONFIG = ForceConfig()
 _get_raw = operator.itemgetter(*RAW_CHANNELS)
@@ -238,8 +165,14 @@ class ForceEstimator:
         self._cfg[_k.CFG.SD_ALPHA] = 1.0 - math.exp(-self._dt / config.sd_tau)
         self._cfg[_k.CFG.FILTER_ALL] = 1.0 if config.filter_all else 0.0
         self._cfg[_k.CFG.N] = n
-        method = _k.METHOD_LS if config.method == "ls" else _k.METHOD_RLS
+        method = _METHOD_ID.get(config.method, _k.METHOD_RLS)
         self._cfg[_k.CFG.METHOD] = method
+        self._cfg[span(_k.CFG, "psd")] = config.psd_vector()
+        self._cfg[span(_k.CFG, "alarm")] = _alarm_vector(config, self._dt)
+        self._cfg[span(_k.CFG, "kf")] = _kf_vector(config)
+        if state is None:
+            _t.kf_init(self._state[span(_k.STATE, "kx")], self._state[span(_k.STATE, "kp")],
+                       self._cfg[span(_k.CFG, "kf")])
         # the default problem (six unknowns, RLS) runs the specialised kernel
         self._fast = n == 6 and method == _k.METHOD_RLS
         self._row = np.empty((1, RAW.SIZE))
@@ -295,6 +228,21 @@ class ForceEstimator:
         """
         self._vehicle = vehicle
         self._cfg[span(_k.CFG, "veh")] = _k.vehicle_vector(vehicle)
+        tyre = _tyre_vector(vehicle) if self._config.split != "load" else None
+        self._cfg[span(_k.CFG, "tyre")] = tyre if tyre is not None else 0.0
+        if tyre is not None and self._config.split == "tyre-front":
+            self._cfg[_k.CFG.TYRE + _t.TYRE.ON] = 2.0
+
+    def set_param_sd(self, param_sd: dict) -> None:
+        """Change the relative sds of the believed parameters (e.g. after identification).
+
+        Parameters
+        ----------
+        param_sd : dict of str to float [-]
+            As ``ForceConfig.param_sd`` (missing keys 0).
+        """
+        self._config = dataclasses.replace(self._config, param_sd=dict(param_sd))
+        self._cfg[span(_k.CFG, "psd")] = self._config.psd_vector()
 
     def _set_filters(self) -> None:
         c = self._config
@@ -394,8 +342,9 @@ def estimate_forces(df: pd.DataFrame, vehicle: VehicleParams | None = None,
     state : ForceState, optional
         The final state of an earlier call (``result.state``): this log continues that one,
         with the numbers of one call over both bitwise.
-    switch : tuple of (float [s], VehicleParams), optional
-        From time ``switch[0]`` on, believe ``switch[1]`` (identified parameters).
+    switch : tuple of (float [s], VehicleParams[, dict]), optional
+        From time ``switch[0]`` on, believe ``switch[1]`` (identified parameters) and, when
+        given, the relative parameter sds ``switch[2]`` (as ``ForceConfig.param_sd``).
 
     Returns
     -------
@@ -427,6 +376,8 @@ def estimate_forces(df: pd.DataFrame, vehicle: VehicleParams | None = None,
     k = int(np.searchsorted(t, switch[0]))
     first = est._run(raw[:k])
     est.set_vehicle(switch[1])
+    if len(switch) > 2:
+        est.set_param_sd(switch[2])
     second = est._run(raw[k:])
     return _concat(first, second)
 

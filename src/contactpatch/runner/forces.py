@@ -14,6 +14,10 @@ import pandas as pd
 from contactpatch.estimators._ident_online import identify_log
 from contactpatch.estimators.forces import (
     DEFAULT_CONFIG,
+    KF_ROW_SD,
+    PARAM_SD,
+    PARAM_SD_IDENTIFIED,
+    PARAM_SD_PRODUCTION,
     check_channels,
     estimate_forces,
 )
@@ -62,17 +66,32 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
     ident = None
     switch = None
     prod = compensations_on(meta, options)
+    # the user's stated sds over the defaults of the log's sensor profile
+    param_sd = {**(PARAM_SD_PRODUCTION if prod else PARAM_SD), **(options.param_sd or {})}
     if options.identify_params:
         ident = identify_log(df, meta, options.vehicle, prod)
-        switch = (ident.t_freeze, ident.vehicle)
-    config = DEFAULT_CONFIG
-    if prod:
-        config = dataclasses.replace(DEFAULT_CONFIG, compensate_attitude=True, learn_offsets=True)
+        switch = (ident.t_freeze, ident.vehicle, _identified_sd(param_sd, ident,
+                                                                options.vehicle))
+    noise = str(meta.get("noise", "")) if isinstance(meta, dict) else ""
+    kf_noise = noise if noise in KF_ROW_SD else ("production" if prod else "paper")
+    config = dataclasses.replace(DEFAULT_CONFIG, method=options.force_method, param_sd=param_sd,
+                                 compensate_attitude=prod, learn_offsets=prod,
+                                 kf_noise=kf_noise)
     est = estimate_forces(df, options.vehicle, config, switch=switch)
     frame = est.to_frame(index=df.index)
     if ident is not None:
         frame.attrs["identification"] = _record(ident)
     return frame
+
+
+def _identified_sd(param_sd: dict, ident: IdentifiedParameters, believed) -> dict:
+    """The parameter sds from the switch on: an accepted (changed) m, Iz or Lf gets the
+    identification's acceptance bound (PARAM_SD_IDENTIFIED) if that is smaller."""
+    out = dict(param_sd)
+    for key in ("m", "iz", "lf"):
+        if getattr(ident.vehicle, key) != getattr(believed, key):
+            out[key] = min(out.get(key, 0.0), PARAM_SD_IDENTIFIED[key])
+    return out
 
 
 def _record(ident: IdentifiedParameters) -> dict:
