@@ -7,8 +7,9 @@
 Model: 7-DOF double track (:mod:`contactpatch.vehicle.model`), RK4 with the controllers in the
 loop (:mod:`contactpatch.bench.integrate`), road map (:mod:`contactpatch.bench.road`), sensors
 (:mod:`contactpatch.bench.sensors`). Ground truth of the friction peak per sample: with the MF
-tyre, :func:`mf_longitudinal_peak` at each wheel's current load and road (tabulated per
-surface on 160 nodes over the run's load range, interpolated to 1e-5); with the Burckhardt
+tyre, :func:`mf_longitudinal_peak` at each wheel's current load and road (a table in load
+and friction scale built once per tyre and road, within 1e-6 of the numeric peak:
+:mod:`contactpatch.bench._peak_table`); with the Burckhardt
 tyre, the surface's closed form; with the brush tyre (:mod:`contactpatch.tyre.brush`), its own
 braking peak at each wheel's current load, road and the car's speed (golden section).
 """
@@ -23,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from contactpatch._jit import kernel
 from contactpatch.bench import controllers as ct
+from contactpatch.bench._peak_table import peaks_from_table
 from contactpatch.bench.abs_options import abs_mode, slip_target
 from contactpatch.bench.integrate import RunArrays, run
 from contactpatch.bench.manoeuvres import MANOEUVRES, build
@@ -47,7 +48,6 @@ MODEL_OPTIONS = ("relaxation", "aligning", "tau_load", "brake_tau", "abs", "vdc"
                  "rolling_resistance", "controls", "bias", "quantisation", "lowpass_hz")
 """Options of ``simulate`` that belong to the model/controllers, not to the manoeuvre."""
 
-_PEAK_NODES = 160
 _EXTRA_COLUMNS = {
     "true_ax": {"unit": "m/s^2", "frame": "ISO 8855 body, at CoG", "sign": "positive forward"},
     "true_ay": {"unit": "m/s^2", "frame": "ISO 8855 body, at CoG", "sign": "positive left"},
@@ -158,12 +158,6 @@ def _cornering_stiffness_per_load(tyre, fz: float) -> float:
     return -(fy_p - fy_m) / (2 * d) / fz
 
 
-@kernel
-def _peak_table(p, fz_nodes, mu, lam_out, mu_out):
-    for k in range(fz_nodes.size):
-        lam_out[k], mu_out[k] = mf_longitudinal_peak(p, fz_nodes[k], mu)
-
-
 def _true_peaks(tyre_model, tyre, surf, fz, wheel_surf, vx=None):
     """(lambda*, mu*) per sample and wheel, shape of fz (n, 4); vx [m/s] (n,): the speed that
     sets the brush tyre's sliding speed."""
@@ -178,16 +172,7 @@ def _true_peaks(tyre_model, tyre, surf, fz, wheel_surf, vx=None):
         lam[:] = surf[wheel_surf, md.S_LAMSTAR]
         mu[:] = surf[wheel_surf, md.S_MUSTAR]
         return lam, mu
-    lo, hi = float(fz.min()), float(fz.max())
-    pad = max(1.0, 0.01 * (hi - lo))
-    nodes = np.linspace(max(lo - pad, 1.0), hi + pad, _PEAK_NODES)
-    for s in np.unique(wheel_surf):
-        lt, mt = np.empty(nodes.size), np.empty(nodes.size)
-        _peak_table(tyre.p, nodes, surf[s, md.S_MU], lt, mt)
-        sel = wheel_surf == s
-        lam[sel] = np.interp(fz[sel], nodes, lt)
-        mu[sel] = np.interp(fz[sel], nodes, mt)
-    return lam, mu
+    return peaks_from_table(tyre.p, surf[:, md.S_MU], fz, wheel_surf)
 
 
 def _with_brush_table(tyre, surf, fz0):
@@ -534,6 +519,8 @@ def _production_table(x0, scn, plant, rd, ctrl, veh, tyr, tyre_model, surf, prof
 
 def _table(raw: RunArrays, veh, tyr, tyre_model, surf, rate_hz, sensor_opts, seed, plant_pv
            ) -> pd.DataFrame:
+    """The log table: every column is written once into one (n_columns, n) float64 block that
+    becomes the frame without a copy (pandas would otherwise stack the columns again)."""
     x, u, o = raw.x, raw.u, raw.out
     raw_brake_applied = plant_pv[md.P_TAU_BRAKE] > 0.0
     fz = o[:, md.O_FZ:md.O_FZ + 4]
@@ -550,18 +537,36 @@ def _table(raw: RunArrays, veh, tyr, tyre_model, surf, rate_hz, sensor_opts, see
                                  u[:, md.U_BRAKE + i]) for i, w in enumerate(WHEELS)},
         "vx_ref": x[:, md.VX],
     }
-    sensors = apply_sensors(truth_sensors, float(rate_hz), sensor_opts, seed)
+    if _ideal_sensors(sensor_opts):
+        sensors = truth_sensors        # noise 'none', no bias or step: the channels are the truth
+    else:
+        sensors = apply_sensors(truth_sensors, float(rate_hz), sensor_opts, seed)
     cols = {"t": raw.t, **sensors, "true_vx": x[:, md.VX], "true_vy": x[:, md.VY],
             "true_yaw_rate": x[:, md.R], "true_ax": o[:, md.O_AX],
             "true_ay": o[:, md.O_AY]}
+    mu_road = surf[:, md.S_MU][raw.wheel_surface]
     for i, w in enumerate(WHEELS):
         cols[f"true_fx_{w}"] = o[:, md.O_FX + i]
         cols[f"true_fy_{w}"] = o[:, md.O_FY + i]
         cols[f"true_fz_{w}"] = fz[:, i]
         cols[f"true_kappa_{w}"] = o[:, md.O_KAPPA + i]
         cols[f"true_alpha_{w}"] = o[:, md.O_ALPHA + i]
-        cols[f"true_mu_road_{w}"] = surf[raw.wheel_surface[:, i], md.S_MU]
+        cols[f"true_mu_road_{w}"] = mu_road[:, i]
         cols[f"true_slip_peak_{w}"] = lam_star[:, i]
         cols[f"true_mu_peak_{w}"] = mu_star[:, i]
         cols[f"true_abs_active_{w}"] = raw.abs_active[:, i]
-    return pd.DataFrame(cols)
+    return _frame(cols, raw.t.size)
+
+
+def _ideal_sensors(opts: SensorOptions) -> bool:
+    """True if apply_sensors would return the true signals unchanged (bench/sensors.py)."""
+    return (opts.noise == "none" and not opts.bias and not opts.quantisation
+            and not opts.extra_noise)
+
+
+def _frame(cols: dict, n: int) -> pd.DataFrame:
+    """A DataFrame of float64 columns built on one block (no second copy)."""
+    block = np.empty((len(cols), n))
+    for k, v in enumerate(cols.values()):
+        block[k] = v
+    return pd.DataFrame(block.T, columns=list(cols), copy=False)
