@@ -17,19 +17,33 @@ the outputs, stages 2-4 without), the 4-wheel MF pass alone, the controllers and
 timed in the same run, so that figures taken under different machine loads can be compared
 as ratios.
 
-Prints wall times (best of ``--repeat``), real-time factors (simulated s / wall s), the ratios
-and the load average. Targets: >= 500x real time single run on one core; >= 50x faster
-than commonroad MB at the same step.
+Also a batch of ``--short`` short cases (1 s each) against one long run of the same total
+simulated time: per-core throughput = simulated s / CPU s of the process (all threads), and
+the wall time on a thread pool (bench/batch.py; at the commit before it, the same pool).
+
+Prints wall times and CPU times (median of ``--repeat``; the machine is shared, so the CPU
+time of the measuring thread, ``time.thread_time``, is the figure to compare), real-time
+factors (simulated s / s), the ratios and the load average; ``--json`` writes them.
+``--cold`` measures the first ``simulate()`` in a fresh process with an empty numba cache.
+Side by side with another tree: benchmarks/bench_side_by_side.py. Targets: >= 500x real time
+single run on one core; >= 50x faster than commonroad MB at the same step; simulate() within
+10 % of the kernel; a step <= 1.5x its four 4-wheel MF passes; batch per-core throughput
+>= 0.9x the long run's.
 
 Measurements (machine, load, figures before/after each speed change): docs/notes/bench_vehicle.md.
 
-    python benchmarks/bench_vehicle.py [--batch 8] [--mb-seconds 0.5] [--profile]
+    python benchmarks/bench_vehicle.py [--batch 8] [--short 16] [--mb-seconds 0.5] [--profile]
+        [--repeat 5] [--json out.json] [--cold]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -39,12 +53,78 @@ RATE = 1000.0
 
 
 def _best(fn, repeat):
-    times = []
+    """Median thread CPU time [s] of fn over repeat calls (the wall time is kept in _WALL)."""
+    cpu, wall = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.thread_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        cpu.append(time.thread_time() - c0)
+        wall.append(time.perf_counter() - w0)
+    _WALL.append(float(np.median(wall)))
+    return float(np.median(cpu))
+
+
+_WALL: list = []
+
+
+def _pool_map(fn, items, workers):
+    """This tree's batch runner (bench/batch.py), or at the commit before the same pool."""
+    try:
+        from contactpatch.bench.batch import _map
+    except ImportError:
+        _map = None
+    if _map is not None:
+        return _map(fn, items, workers)
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(fn, items))
+
+
+def batch_throughput(n_short: int, repeat: int, t_short: float = 1.0):
+    """(per-core throughput of n_short runs of t_short s on threads / that of one run of
+    n_short t_short s, wall [s] of the batch on 2 threads, CPU [s] of the batch, CPU [s] of the
+    long run): kernel via integrate.run and simulate(); CPU = the process's (all threads)."""
+    from contactpatch.bench.integrate import run
+    from contactpatch.bench.manoeuvres import build
+    from contactpatch.bench.simulate import _controls, simulate
+    from contactpatch.vehicle.params import load_vehicle
+
+    probe = simulate("step-steer", duration=t_short)
+    pp, road, x0 = probe.plant, probe.road, probe.raw.x[0]
+    veh = load_vehicle()
+    t_long = n_short * t_short
+    long_scn = build("step-steer", duration=t_long)
+    long_case = (long_scn.tables(), _controls(long_scn, veh, {}), t_long)
+    amps = np.linspace(0.01, 0.04, n_short)
+    shorts = []
+    for a in amps:
+        scn = build("step-steer", duration=t_short, amplitude=float(a))
+        shorts.append((scn.tables(), _controls(scn, veh, {}), t_short))
+
+    def kern(case):
+        return run(x0, case[2], RATE, pp, road, case[1], case[0])
+
+    def sim(a):
+        return simulate("step-steer", duration=t_short if a is not None else t_long,
+                        amplitude=0.02 if a is None else float(a))
+
+    out = {}
+    for label, fn, long_item, items in (("kernel", kern, long_case, shorts),
+                                        ("simulate", sim, None, list(amps))):
+        cpu_l, cpu_b, wall_b = [], [], []
+        for _ in range(repeat):
+            c0 = time.process_time()
+            fn(long_item)
+            cpu_l.append(time.process_time() - c0)
+            c0, w0 = time.process_time(), time.perf_counter()
+            _pool_map(fn, items, 2)
+            cpu_b.append(time.process_time() - c0)
+            wall_b.append(time.perf_counter() - w0)
+        cl, cb, wb = (float(np.median(v)) for v in (cpu_l, cpu_b, wall_b))
+        out[label] = {"per_core_ratio": cl / cb, "batch_wall_s": wb, "batch_cpu_s": cb,
+                      "long_cpu_s": cl, "sim_s": t_long}
+    return out
 
 
 def contactpatch_runs(batch: int, repeat: int):
@@ -62,8 +142,11 @@ def contactpatch_runs(batch: int, repeat: int):
     ctrl = _controls(scn, veh, {})
     x0 = probe.raw.x[0]
     tables = scn.tables()
-    kernel = _best(lambda: run(x0, T_SIM, RATE, pp, road, ctrl, tables), repeat)
-    full = _best(lambda: simulate("step-steer", duration=T_SIM), repeat)
+    kernel, full = [], []
+    for _ in range(repeat):        # interleaved: the two see the same machine load
+        kernel.append(_best(lambda: run(x0, T_SIM, RATE, pp, road, ctrl, tables), 1))
+        full.append(_best(lambda: simulate("step-steer", duration=T_SIM), 1))
+    kernel, full = float(np.median(kernel)), float(np.median(full))
     amps = np.linspace(0.01, 0.04, batch)
 
     def batch_kernel():
@@ -79,13 +162,11 @@ def contactpatch_runs(batch: int, repeat: int):
 
     def batch_threads():
         # the kernel is nogil: a thread pool runs the batch on several cores
-        from concurrent.futures import ThreadPoolExecutor
+        _pool_map(lambda tb: run(x0, T_SIM, RATE, pp, road, ctrl, tb), scenarios, 2)
 
-        with ThreadPoolExecutor(max_workers=2) as pool:
-            list(pool.map(lambda tb: run(x0, T_SIM, RATE, pp, road, ctrl, tb), scenarios))
-
-    return (kernel, full, _best(batch_kernel, repeat), _best(batch_full, repeat),
-            _best(batch_threads, repeat))
+    bk, bf = _best(batch_kernel, repeat), _best(batch_full, repeat)
+    _best(batch_threads, repeat)
+    return kernel, full, bk, bf, _WALL[-1]
 
 
 def profile(repeat: int):
@@ -182,55 +263,98 @@ def commonroad_runs(mb_seconds: float):
     u = [0.02, 0.0]                                   # steering velocity [rad/s], accel
     x0_mb = init_mb(init, p)
     n = int(round(mb_seconds * RATE))
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     _rk4(vehicle_dynamics_mb, x0_mb, u, p, 1.0 / RATE, n)
-    mb = (time.perf_counter() - t0) * T_SIM / mb_seconds
+    mb = (time.thread_time() - t0) * T_SIM / mb_seconds
     x0_std = init_std(init, p)
     t_grid = np.arange(0.0, T_SIM + 0.5 / RATE, 1.0 / RATE)
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     odeint(lambda x, t: vehicle_dynamics_std(x, u, p), x0_std, t_grid)
-    std = time.perf_counter() - t0
+    std = time.thread_time() - t0
     return mb, std
+
+
+def cold_compile() -> float:
+    """Wall time [s] of the first simulate() of a fresh process with an empty numba cache."""
+    code = ("import time; t0 = time.perf_counter(); "
+            "from contactpatch.bench.simulate import simulate; simulate('step-steer'); "
+            "print(time.perf_counter() - t0)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--batch", type=int, default=8, help="runs in the batch")
-    ap.add_argument("--repeat", type=int, default=3, help="best of N for single runs")
+    ap.add_argument("--short", type=int, default=16, help="short (1 s) cases in the batch")
+    ap.add_argument("--repeat", type=int, default=5, help="median of N")
     ap.add_argument("--mb-seconds", type=float, default=0.5,
                     help="simulated seconds of the commonroad MB run (scaled to 10 s)")
     ap.add_argument("--profile", action="store_true", help="also print where a step goes")
+    ap.add_argument("--no-commonroad", action="store_true", help="skip the commonroad runs")
+    ap.add_argument("--cold", action="store_true", help="also time a cold first simulate()")
+    ap.add_argument("--json", help="write the figures to this JSON file")
     a = ap.parse_args()
+    res: dict = {}
     if a.profile:
         rhs_out, rhs_stage, mf4, step, ref = profile(a.repeat)
-        print("profile (per call, best of N)")
+        res["profile_ns"] = {"rhs_stage1": rhs_out * 1e9, "rhs_stage": rhs_stage * 1e9,
+                             "mf4": mf4 * 1e9, "step": step * 1e9,
+                             "rest": (step - rhs_out - 3 * rhs_stage) * 1e9,
+                             "step_over_4mf": step / (4 * mf4), "reference_ms": ref * 1e3}
+        print("profile (per call, median of N, thread CPU time)")
         print(f"  plant rhs, stage 1 (with outputs)     {rhs_out * 1e9:8.0f} ns")
         print(f"  plant rhs, stages 2-4                 {rhs_stage * 1e9:8.0f} ns")
         print(f"    of which the 4-wheel MF pass        {mf4 * 1e9:8.0f} ns")
-        print(f"  kernel per RK4 step                   {step * 1e9:8.0f} ns")
+        print(f"  kernel per RK4 step                   {step * 1e9:8.0f} ns "
+              f"({step / (4 * mf4):.2f}x its four MF passes)")
         print(f"  rest: controllers, road, recording, RK4 sums, in-loop cost beyond the tight "
               f"loops above {(step - rhs_out - 3 * rhs_stage) * 1e9:8.0f} ns")
         print(f"  reference: 40 000 scalar MF calls     {ref * 1e3:8.2f} ms "
               f"(kernel step / reference = {step / ref * 1e3:.3f} per mille)")
     kernel, full, bk, bf, bt = contactpatch_runs(a.batch, a.repeat)
-    mb, std = commonroad_runs(a.mb_seconds)
+    res.update({"kernel_s": kernel, "simulate_s": full, "batch_kernel_s": bk / a.batch,
+                "batch_simulate_s": bf / a.batch, "batch_threads_wall_s": bt / a.batch,
+                "simulate_over_kernel": full / kernel})
     rows = [
         ("contactpatch kernel, single 10 s run", kernel),
         ("contactpatch simulate(), single 10 s run", full),
         (f"contactpatch kernel, batch of {a.batch} (per run)", bk / a.batch),
         (f"contactpatch simulate(), batch of {a.batch} (per run)", bf / a.batch),
-        (f"contactpatch kernel, batch of {a.batch}, 2 threads (per run)", bt / a.batch),
-        ("commonroad MB, RK4 1 kHz (scaled to 10 s)", mb),
-        ("commonroad STD drift model, odeint", std),
+        (f"kernel, batch of {a.batch}, 2 threads (wall per run)", bt / a.batch),
     ]
-    print(f"{'10 s manoeuvre at 1 kHz':52s} {'wall [ms]':>10s} {'x real time':>12s}")
+    if not a.no_commonroad:
+        mb, std = commonroad_runs(a.mb_seconds)
+        res.update({"commonroad_mb_s": mb, "commonroad_std_s": std})
+        rows += [("commonroad MB, RK4 1 kHz (scaled to 10 s)", mb),
+                 ("commonroad STD drift model, odeint", std)]
+    print(f"{'10 s manoeuvre at 1 kHz':52s} {'CPU [ms]':>10s} {'x real time':>12s}")
     for label, t in rows:
         print(f"{label:52s} {t * 1e3:10.1f} {T_SIM / t:12.0f}")
-    print(f"ratio commonroad MB / contactpatch kernel:      {mb / kernel:8.1f}x")
-    print(f"ratio commonroad MB / contactpatch simulate():  {mb / full:8.1f}x")
-    print(f"ratio commonroad STD odeint / contactpatch kernel: {std / kernel:5.1f}x")
-    print("targets: >= 500x real time single run; >= 50x faster than commonroad MB")
+    print(f"simulate() / kernel: {full / kernel:.3f}")
+    if not a.no_commonroad:
+        print(f"ratio commonroad MB / contactpatch kernel:      {mb / kernel:8.1f}x")
+        print(f"ratio commonroad MB / contactpatch simulate():  {mb / full:8.1f}x")
+        print(f"ratio commonroad STD odeint / contactpatch kernel: {std / kernel:5.1f}x")
+    bt16 = batch_throughput(a.short, a.repeat)
+    res["batch_short"] = bt16
+    for label, r in bt16.items():
+        print(f"batch of {a.short} x 1 s ({label}) on 2 threads: per-core throughput "
+              f"{r['per_core_ratio']:.3f}x the {r['sim_s']:g} s run's; wall "
+              f"{r['batch_wall_s'] * 1e3:.1f} ms = {r['sim_s'] / r['batch_wall_s']:.0f}x real "
+              f"time (CPU {r['batch_cpu_s'] * 1e3:.1f} ms; long run CPU "
+              f"{r['long_cpu_s'] * 1e3:.1f} ms)")
+    if a.cold:
+        res["cold_first_simulate_s"] = cold_compile()
+        print(f"cold first simulate() (fresh numba cache): {res['cold_first_simulate_s']:.1f} s")
+    res["loadavg"] = list(os.getloadavg())
     print("load average: " + " ".join(f"{v:.2f}" for v in os.getloadavg()))
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(res, fh, indent=1)
 
 
 if __name__ == "__main__":

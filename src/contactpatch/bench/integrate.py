@@ -7,9 +7,9 @@ recorded. ``u`` is also returned on the integration grid so that an oracle can r
 
 The four stages go through one call site of the plant (``_rhs_road`` is inlined there once),
 the driver tables are read with a cursor (``_interp_cursor``, equal to ``np.interp``), and
-nothing in the step makes an array view; the stages combine as the classic RK4
-(k1 + 2 k2 + 2 k3 + k4, summed in that order). Why, and what it costs:
-docs/notes/bench_integrate.md.
+nothing in the step makes an array view; the stages combine as the classic RK4 (k1 + 2 k2 +
+2 k3 + k4, summed in that order). Why, and what it costs: docs/notes/bench_integrate.md.
+bench/batch.py runs a list of cases on threads (the kernel releases the GIL).
 
 Crawl: below V_BLEND the wheel-spin mode is stiff (about 5e3 /s for the sedan at rest, beyond
 RK4's stability at 1 ms); a step whose state is there is split into equal RK4 sub-steps with u
@@ -330,7 +330,8 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
     Tables (t, value) are interpolated linearly: steer [rad], braking demand [m/s^2, >= 0, the
     deceleration the pedal would give without wheel lock], target speed [m/s; < 0 = coast].
     Returns recorded (x, u, outputs, abs_active, wheel surface), and on the integration grid
-    (the state at the start of each step): u, the wheel angles theta [rad] and spins omega
+    (the state at the start of each step): u (empty when n_sub = 1: then it is the recorded
+    u, and run() returns that), the wheel angles theta [rad] and spins omega
     [rad/s]. theta is integrated with the same RK4 stages as the state (theta' = omega, the
     stages' own omega), i.e. exactly as if it were four more states; it does not feed back, so
     the other states are bit for bit those of a run without it.
@@ -341,7 +342,8 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
     rec_o = np.empty((n_rec, N_OUT))
     rec_abs = np.zeros((n_rec, 4))
     rec_ws = np.zeros((n_rec, 4), dtype=np.int64)
-    u_grid = np.empty((n_steps, N_INPUT))
+    # with one step per record the inputs on the grid are the recorded ones (run() shares them)
+    u_grid = np.empty((n_steps if n_sub > 1 else 0, N_INPUT))
     theta_grid = np.empty((n_steps, 4))
     omega_grid = np.empty((n_steps, 4))
     theta = np.zeros(4)
@@ -403,8 +405,9 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
         else:
             _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, k > 0, req, omega_prev,
                     phase, cap, t_act, active, t_first)
-        for q in range(N_INPUT):
-            u_grid[k, q] = u[q]
+        if n_sub > 1:
+            for q in range(N_INPUT):
+                u_grid[k, q] = u[q]
         for i in range(4):
             theta_grid[k, i] = theta[i]
             omega_grid[k, i] = x[OMEGA + i]
@@ -547,6 +550,9 @@ def run(x0, duration, rate_hz, plant_params, road, ctrl, tables, max_step=1e-3) 
                *tables["steer"], *tables["brake"], *tables["speed"],
                tables["path_x"], tables["path_y"])
     rec_x, rec_u, rec_o, rec_abs, rec_ws, u_grid, theta_grid, omega_grid = res
+    if n_sub == 1:
+        u_grid = rec_u          # the same rows (the kernel writes them once)
     t = np.arange(rec_x.shape[0]) / rate_hz
     return RunArrays(t, rec_x, rec_u, rec_o, rec_abs, rec_ws, u_grid, h, n_sub, theta_grid,
                      omega_grid)
+
