@@ -68,11 +68,15 @@ class PeakTable:
 
 @kernel
 def _lagrange4(tab, row, j, s):
-    """Cubic Lagrange interpolation through tab[row, j-1 .. j+2] at j + s (0 <= s <= 1)."""
-    a, b, c, d = tab[row, j - 1], tab[row, j], tab[row, j + 1], tab[row, j + 2]
+    """Cubic Lagrange interpolation through tab[row, j-1 .. j+2] at j + s (0 <= s <= 1); the
+    same arithmetic as ``_lookup``."""
     sm, sp, s2 = s + 1.0, s - 1.0, s - 2.0
-    return (-(s * sp * s2) * a / 6.0 + sm * sp * s2 * b / 2.0
-            - sm * s * s2 * c / 2.0 + sm * s * sp * d / 6.0)
+    wa = -(s * sp * s2) / 6.0
+    wb = sm * sp * s2 / 2.0
+    wc = -(sm * s * s2) / 2.0
+    wd = sm * s * sp / 6.0
+    return (wa * tab[row, j - 1] + wb * tab[row, j] + wc * tab[row, j + 1]
+            + wd * tab[row, j + 2])
 
 
 @kernel
@@ -152,14 +156,23 @@ def _lookup(p, scales, fz_lo, dfz, lam_t, mu_t, exact, fz, rows, lam, mu):
         for i in range(fz.shape[1]):
             r = rows[k, i]
             f = fz[k, i]
-            j, s = _locate(f, fz_lo, dfz, n)
+            u = (f - fz_lo) / dfz
+            j = min(int(math.floor(u)), n - 2) if (u >= 0.0 and u <= n - 1.0) else -1
             if j < 0 or exact[r, j] != 0:
                 lam[k, i], mu[k, i] = mf_longitudinal_peak(p, f, scales[r])
-            else:
-                jj = min(max(j, 1), n - 3)
-                s = s + (j - jj)
-                lam[k, i] = _lagrange4(lam_t, r, jj, s)
-                mu[k, i] = _lagrange4(mu_t, r, jj, s)
+                continue
+            # the 4-point Lagrange weights at s from node jj (as _lagrange4)
+            jj = min(max(j, 1), n - 3)
+            s = u - jj
+            sm, sp, s2 = s + 1.0, s - 1.0, s - 2.0
+            wa = -(s * sp * s2) / 6.0
+            wb = sm * sp * s2 / 2.0
+            wc = -(sm * s * s2) / 2.0
+            wd = sm * s * sp / 6.0
+            lam[k, i] = (wa * lam_t[r, jj - 1] + wb * lam_t[r, jj] + wc * lam_t[r, jj + 1]
+                         + wd * lam_t[r, jj + 2])
+            mu[k, i] = (wa * mu_t[r, jj - 1] + wb * mu_t[r, jj] + wc * mu_t[r, jj + 1]
+                        + wd * mu_t[r, jj + 2])
 
 
 def peaks_from_table(p, scales, fz, rows) -> tuple[np.ndarray, np.ndarray]:

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from contactpatch.bench import _log_table as lt
 from contactpatch.bench import controllers as ct
 from contactpatch.bench._peak_table import peaks_from_table
 from contactpatch.bench.abs_options import abs_mode, slip_target
@@ -109,11 +110,21 @@ def _file_key(path: Path):
 
 
 def _memo(key, make):
-    if key not in _LOADED:
+    value = _LOADED.get(key)
+    if value is None:                   # (thread-safe: simulate_batch runs simulate on threads)
         if len(_LOADED) >= _LOADED_MAX:
             _LOADED.clear()
-        _LOADED[key] = make()
-    return _LOADED[key]
+        value = _LOADED[key] = make()
+    return value
+
+
+def _vehicle_dict(veh: VehicleParams) -> dict:
+    """veh.to_dict(), memoised per vehicle object; a fresh copy of its containers each call
+    (the values are numbers and strings)."""
+    entry = _memo(("vehicle-dict", id(veh)), lambda: (veh, veh.to_dict()))
+    if entry[0] is not veh:                     # an id reused by another object
+        return veh.to_dict()
+    return {k: (type(v)(v) if isinstance(v, (dict, list)) else v) for k, v in entry[1].items()}
 
 
 def _resolve_vehicle(vehicle) -> VehicleParams:
@@ -287,6 +298,8 @@ def _check_finite(raw: RunArrays) -> None:
     for i, w in enumerate(WHEELS):
         names.update({md.OMEGA + i: f"omega_{w}", md.KAPPA + i: f"relaxed kappa_{w}",
                       md.TANA + i: f"relaxed tan(alpha)_{w}", md.TB + i: f"brake torque_{w}"})
+    if np.isfinite(raw.x.sum()) and np.isfinite(raw.out.sum()):
+        return          # a finite sum: every term is finite (a NaN or inf term makes it so)
     for what, arr, label in (("state", raw.x, lambda j: names.get(j, f"x[{j}]")),
                              ("output", raw.out, lambda j: f"out[{j}]")):
         bad = ~np.isfinite(arr)
@@ -435,7 +448,7 @@ def simulate(manoeuvre: str, vehicle=None, tyre=None, road=None, speed_kph=None,
 
         columns = {**_EXTRA_COLUMNS, **PRODUCTION_COLUMNS}
     meta = {
-        "sample_rate_hz": float(rate_hz), "vehicle": veh.to_dict(),
+        "sample_rate_hz": float(rate_hz), "vehicle": _vehicle_dict(veh),
         "tyre_file": str(getattr(tyr.params, "path", veh.tyre_file)),
         "tyre_sha256": tyr.sha256, "tyre_model": tyre_model, "manoeuvre": manoeuvre,
         "settings": {"speed_kph": scn.speed * 3.6, "duration_s": scn.duration,
@@ -519,54 +532,51 @@ def _production_table(x0, scn, plant, rd, ctrl, veh, tyr, tyre_model, surf, prof
 
 def _table(raw: RunArrays, veh, tyr, tyre_model, surf, rate_hz, sensor_opts, seed, plant_pv
            ) -> pd.DataFrame:
-    """The log table: every column is written once into one (n_columns, n) float64 block that
-    becomes the frame without a copy (pandas would otherwise stack the columns again)."""
+    """The log table (docs/contract.md columns), assembled in one pass (bench/_log_table.py)."""
     x, u, o = raw.x, raw.u, raw.out
     raw_brake_applied = plant_pv[md.P_TAU_BRAKE] > 0.0
     fz = o[:, md.O_FZ:md.O_FZ + 4]
     lam_star, mu_star = _true_peaks(tyre_model, tyr, surf, fz, raw.wheel_surface, x[:, md.VX])
-    truth_sensors = {
-        "steer_angle": u[:, md.U_DELTA],
-        "steering_wheel_angle": u[:, md.U_DELTA] * veh.steering_ratio,
-        "yaw_rate": x[:, md.R], "ax": o[:, md.O_AX], "ay": o[:, md.O_AY],
-        **{f"omega_{w}": x[:, md.OMEGA + i] for i, w in enumerate(WHEELS)},
-        **{f"drive_torque_{w}": u[:, md.U_DRIVE + i] for i, w in enumerate(WHEELS)},
+    # the sensor channels' truth: (name, source, column, scale)
+    sensor_spec = [
+        ("steer_angle", lt.SRC_U, md.U_DELTA, 1.0),
+        ("steering_wheel_angle", lt.SRC_U, md.U_DELTA, float(veh.steering_ratio)),
+        ("yaw_rate", lt.SRC_X, md.R, 1.0), ("ax", lt.SRC_OUT, md.O_AX, 1.0),
+        ("ay", lt.SRC_OUT, md.O_AY, 1.0),
+        *[(f"omega_{w}", lt.SRC_X, md.OMEGA + i, 1.0) for i, w in enumerate(WHEELS)],
+        *[(f"drive_torque_{w}", lt.SRC_U, md.U_DRIVE + i, 1.0) for i, w in enumerate(WHEELS)],
         # the torque the hydraulic actuator applies (what an ESC unit estimates from its wheel
         # pressures), not the controllers' command (raw.u)
-        **{f"brake_torque_{w}": (x[:, md.TB + i] if raw_brake_applied else
-                                 u[:, md.U_BRAKE + i]) for i, w in enumerate(WHEELS)},
-        "vx_ref": x[:, md.VX],
-    }
-    if _ideal_sensors(sensor_opts):
-        sensors = truth_sensors        # noise 'none', no bias or step: the channels are the truth
-    else:
-        sensors = apply_sensors(truth_sensors, float(rate_hz), sensor_opts, seed)
-    cols = {"t": raw.t, **sensors, "true_vx": x[:, md.VX], "true_vy": x[:, md.VY],
-            "true_yaw_rate": x[:, md.R], "true_ax": o[:, md.O_AX],
-            "true_ay": o[:, md.O_AY]}
-    mu_road = surf[:, md.S_MU][raw.wheel_surface]
+        *[(f"brake_torque_{w}", lt.SRC_X, md.TB + i, 1.0) if raw_brake_applied else
+          (f"brake_torque_{w}", lt.SRC_U, md.U_BRAKE + i, 1.0) for i, w in enumerate(WHEELS)],
+        ("vx_ref", lt.SRC_X, md.VX, 1.0),
+    ]
+    given = None
+    if not _ideal_sensors(sensor_opts):
+        # noise 'none' without bias or step: the channels are the truth (gathered); otherwise
+        # the sensor models run on the truth
+        truth = {name: x[:, c] if s == lt.SRC_X else (o[:, c] if s == lt.SRC_OUT else u[:, c])
+                 for name, s, c, _ in sensor_spec}
+        truth["steering_wheel_angle"] = u[:, md.U_DELTA] * veh.steering_ratio
+        given = apply_sensors(truth, float(rate_hz), sensor_opts, seed)
+        sensor_spec = [(name, lt.SRC_GIVEN, 0, 1.0) for name, *_ in sensor_spec]
+    spec = [("t", lt.SRC_T, 0, 1.0), *sensor_spec, ("true_vx", lt.SRC_X, md.VX, 1.0),
+            ("true_vy", lt.SRC_X, md.VY, 1.0), ("true_yaw_rate", lt.SRC_X, md.R, 1.0),
+            ("true_ax", lt.SRC_OUT, md.O_AX, 1.0), ("true_ay", lt.SRC_OUT, md.O_AY, 1.0)]
     for i, w in enumerate(WHEELS):
-        cols[f"true_fx_{w}"] = o[:, md.O_FX + i]
-        cols[f"true_fy_{w}"] = o[:, md.O_FY + i]
-        cols[f"true_fz_{w}"] = fz[:, i]
-        cols[f"true_kappa_{w}"] = o[:, md.O_KAPPA + i]
-        cols[f"true_alpha_{w}"] = o[:, md.O_ALPHA + i]
-        cols[f"true_mu_road_{w}"] = mu_road[:, i]
-        cols[f"true_slip_peak_{w}"] = lam_star[:, i]
-        cols[f"true_mu_peak_{w}"] = mu_star[:, i]
-        cols[f"true_abs_active_{w}"] = raw.abs_active[:, i]
-    return _frame(cols, raw.t.size)
+        spec += [(f"true_fx_{w}", lt.SRC_OUT, md.O_FX + i, 1.0),
+                 (f"true_fy_{w}", lt.SRC_OUT, md.O_FY + i, 1.0),
+                 (f"true_fz_{w}", lt.SRC_OUT, md.O_FZ + i, 1.0),
+                 (f"true_kappa_{w}", lt.SRC_OUT, md.O_KAPPA + i, 1.0),
+                 (f"true_alpha_{w}", lt.SRC_OUT, md.O_ALPHA + i, 1.0),
+                 (f"true_mu_road_{w}", lt.SRC_MU_ROAD, i, 1.0),
+                 (f"true_slip_peak_{w}", lt.SRC_LAM, i, 1.0),
+                 (f"true_mu_peak_{w}", lt.SRC_MU, i, 1.0),
+                 (f"true_abs_active_{w}", lt.SRC_ABS, i, 1.0)]
+    return lt.gather_frame(spec, raw, surf[:, md.S_MU], lam_star, mu_star, given)
 
 
 def _ideal_sensors(opts: SensorOptions) -> bool:
     """True if apply_sensors would return the true signals unchanged (bench/sensors.py)."""
     return (opts.noise == "none" and not opts.bias and not opts.quantisation
             and not opts.extra_noise)
-
-
-def _frame(cols: dict, n: int) -> pd.DataFrame:
-    """A DataFrame of float64 columns built on one block (no second copy)."""
-    block = np.empty((len(cols), n))
-    for k, v in enumerate(cols.values()):
-        block[k] = v
-    return pd.DataFrame(block.T, columns=list(cols), copy=False)

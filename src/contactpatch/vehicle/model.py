@@ -473,8 +473,20 @@ def _slip_stiffness_per_load(tyre_p, surf, tyre_model) -> float:
     """
     if TYRE_MODELS[tyre_model] == TYRE_BURCKHARDT:
         return float(np.max(surf[:, S_C1] * surf[:, S_C2]))
+    key = (np.asarray(tyre_p).tobytes(), float(np.max(surf[:, S_MU])))
+    if key not in _KX_MAX:
+        if len(_KX_MAX) > 64:
+            _KX_MAX.clear()
+        _KX_MAX[key] = _mf_slip_stiffness_per_load(tyre_p, key[1])
+    return _KX_MAX[key]
+
+
+_KX_MAX: dict = {}
+"""Memo of the MF slip stiffness estimate per (tyre coefficients, largest friction scale)."""
+
+
+def _mf_slip_stiffness_per_load(tyre_p, mu) -> float:
     fz0 = float(tyre_p[_mf_ix.FNOMIN])
-    mu = float(np.max(surf[:, S_MU]))
     v = max(10.0, 2.0 * float(tyre_p[_mf_ix.VXLOW]))
     best = 0.0
     for f in np.linspace(0.25, 2.5, 10) * fz0:
