@@ -69,15 +69,16 @@ def test_table_matches_numeric_peak(where, name):
     fz[0] = (0.0, -10.0, 1e-3 * fz0, 0.05 * fz0)
     rows = rng.integers(0, SCALES.size, fz.shape)
     lam, mu = peaks_from_table(p, SCALES, fz, rows)
-    worst = 0.0
+    worst, bad = 0.0, []
     for k in range(fz.shape[0]):
         for i in range(4):
             lt, mt = mf_longitudinal_peak(p, fz[k, i], SCALES[rows[k, i]])
-            if lt == 0.0 and mt == 0.0:
-                assert lam[k, i] == 0.0 and mu[k, i] == 0.0
-                continue
-            worst = max(worst, abs(lam[k, i] - lt) / abs(lt), abs(mu[k, i] - mt) / abs(mt))
-    assert worst <= REL, f"{name}: worst relative error {worst:.2e}"
+            dl, dm = abs(lam[k, i] - lt), abs(mu[k, i] - mt)
+            if not (dl <= REL * abs(lt) and dm <= REL * abs(mt)):   # (0 at a zero peak)
+                bad.append((fz[k, i], SCALES[rows[k, i]], lam[k, i], lt, mu[k, i], mt))
+            worst = max(worst, dl / max(abs(lt), 1e-300), dm / max(abs(mt), 1e-300))
+    assert not bad, f"{name}: {len(bad)} samples off by more than {REL:g}, e.g. {bad[0]}"
+    assert worst <= REL
 
 
 def test_table_is_built_once_and_flags_kinks():

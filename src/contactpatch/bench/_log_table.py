@@ -85,29 +85,31 @@ def gather_frame(spec, raw, surf_mu, lam, mu, given=None) -> pd.DataFrame:
     """
     n = raw.t.size
     block = np.empty((len(spec), n))
-    src = np.array([s[1] for s in spec], dtype=np.int64)
-    col = np.array([s[2] for s in spec], dtype=np.int64)
-    scale = np.array([s[3] for s in spec], dtype=float)
+    names, src, col, scale = _spec_arrays(tuple(spec))
     _gather(block, src, col, scale, np.ascontiguousarray(raw.t, dtype=float),
             np.ascontiguousarray(raw.x), np.ascontiguousarray(raw.u),
             np.ascontiguousarray(raw.out), np.ascontiguousarray(raw.abs_active, dtype=float),
             np.ascontiguousarray(raw.wheel_surface, dtype=np.int64),
             np.ascontiguousarray(surf_mu, dtype=float), np.ascontiguousarray(lam),
             np.ascontiguousarray(mu))
-    for r, (name, s, _, _) in enumerate(spec):
+    for r, (name, s, _, _) in enumerate(spec) if given else ():
         if s == SRC_GIVEN:
             block[r] = given[name]
-    return pd.DataFrame(block.T, columns=_index(tuple(s[0] for s in spec)), copy=False)
+    return pd.DataFrame(block.T, columns=names, copy=False)
 
 
-_INDEX: dict = {}
+_SPECS: dict = {}
 
 
-def _index(names: tuple) -> pd.Index:
-    """The column Index of a tuple of names (immutable, so one object serves every log)."""
-    idx = _INDEX.get(names)
-    if idx is None:
-        if len(_INDEX) > 64:
-            _INDEX.clear()
-        idx = _INDEX[names] = pd.Index(list(names))
-    return idx
+def _spec_arrays(spec: tuple):
+    """(column Index, src, col, scale) of a spec, memoised (a few specs serve every log; the
+    Index is immutable and the arrays are only read)."""
+    got = _SPECS.get(spec)
+    if got is None:
+        if len(_SPECS) > 64:
+            _SPECS.clear()
+        got = _SPECS[spec] = (pd.Index([s[0] for s in spec]),
+                              np.array([s[1] for s in spec], dtype=np.int64),
+                              np.array([s[2] for s in spec], dtype=np.int64),
+                              np.array([s[3] for s in spec], dtype=float))
+    return got

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -106,7 +107,18 @@ _LOADED_MAX = 64
 
 def _file_key(path: Path):
     st = path.stat()
-    return (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    key = str(path) if path.is_absolute() else (os.getcwd(), str(path))
+    resolved = _RESOLVED.get(key)
+    if resolved is None:
+        if len(_RESOLVED) >= _LOADED_MAX:
+            _RESOLVED.clear()
+        resolved = _RESOLVED[key] = str(path.resolve())
+    return (resolved, st.st_size, st.st_mtime_ns)
+
+
+_RESOLVED: dict = {}
+"""Absolute paths of the files named (path, with the working folder if relative -> resolved);
+the file's size and mtime are read every time."""
 
 
 def _memo(key, make):

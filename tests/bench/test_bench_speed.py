@@ -1,0 +1,83 @@
+"""Speed targets of the bench, measured here (thread / process CPU time, medians: the machine
+may be shared, and CPU time is what a run costs). benchmarks/bench_vehicle.py prints the same
+figures; docs/bench_speed.md has them side by side with the commit before.
+
+* batches: 16 runs of 1 s on two threads cost, per simulated second, no more CPU than one 16 s
+  run / 0.9 (per-core throughput >= 0.9x the long run's);
+* simulate() within 10 % of the kernel (``integrate.run``) on a 10 s step steer at 1 kHz;
+* a kernel step <= 1.5x the cost of its four 4-wheel MF passes.
+
+The last two are not met: strict xfails stating the measured figures.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from contactpatch.bench.batch import run_batch
+from contactpatch.bench.integrate import run
+from contactpatch.bench.manoeuvres import build
+from contactpatch.bench.simulate import _controls, simulate
+from contactpatch.vehicle.params import load_vehicle
+
+pytestmark = pytest.mark.slow
+
+
+def _case(res, duration, amplitude=0.02):
+    scn = build("step-steer", duration=duration, amplitude=amplitude)
+    return {"x0": res.raw.x[0], "duration": duration, "rate_hz": 1000.0,
+            "plant_params": res.plant, "road": res.road,
+            "ctrl": _controls(scn, load_vehicle(), {}), "tables": scn.tables()}
+
+
+def test_batch_per_core_throughput():
+    res = simulate("step-steer", duration=1.0)
+    long_case = _case(res, 16.0)
+    shorts = [_case(res, 1.0, a) for a in np.linspace(0.01, 0.04, 16)]
+    run(**long_case)
+    ratios = []
+    for _ in range(3):
+        c0 = time.process_time()
+        run(**long_case)
+        c_long = time.process_time() - c0
+        c0 = time.process_time()
+        run_batch(shorts, workers=2)
+        ratios.append(c_long / (time.process_time() - c0))
+    assert np.median(ratios) >= 0.9, ratios
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "simulate() / kernel = 1.13 (median thread CPU, 10 s step steer at 1 kHz, after the "
+    "table, peak and sensor work: the log table's gather ~0.7 ms, the peak lookup ~0.6 ms, "
+    "setup and metadata ~1.5 ms on a ~26 ms kernel); target <= 1.10"))
+def test_simulate_within_10_percent_of_kernel():
+    res = simulate("step-steer", duration=10.0)
+    case = _case(res, 10.0)
+    case["tables"] = build("step-steer", duration=10.0).tables()
+    k, s = [], []
+    for _ in range(7):
+        c0 = time.thread_time()
+        run(**case)
+        k.append(time.thread_time() - c0)
+        c0 = time.thread_time()
+        simulate("step-steer", duration=10.0)
+        s.append(time.thread_time() - c0)
+    assert np.median(s) / np.median(k) <= 1.10, (np.median(s), np.median(k))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "kernel step / four 4-wheel MF passes = 2.5-3.1 (profile, thread CPU: step ~2.8 us, MF "
+    "pass ~0.26 us, plant stage ~0.48 us); the four plant stages alone are ~1.9x; about a "
+    "quarter of the kernel's samples are numba's atomic NRT_incref/NRT_decref (perf); "
+    "target <= 1.5"))
+def test_step_within_1_5_of_four_mf_passes():
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    import bench_vehicle
+
+    _, _, mf4, step, _ = bench_vehicle.profile(5)
+    assert step <= 1.5 * 4 * mf4, (step, mf4)
