@@ -7,7 +7,8 @@ figures; docs/bench_speed.md has them side by side with the commit before.
 * simulate() within 10 % of the kernel (``integrate.run``) on a 10 s step steer at 1 kHz;
 * a kernel step <= 1.5x the cost of its four 4-wheel MF passes.
 
-The last two are not met: strict xfails stating the measured figures.
+The last two are not met (the first at the margin: some sets of runs are within 10 %, not
+every one): strict xfails stating the measured figures.
 """
 
 from __future__ import annotations
@@ -52,22 +53,27 @@ def test_batch_per_core_throughput():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "simulate() / kernel = 1.13 (median thread CPU, 10 s step steer at 1 kHz, after the "
-    "table, peak and sensor work: the log table's gather ~0.7 ms, the peak lookup ~0.6 ms, "
-    "setup and metadata ~1.5 ms on a ~26 ms kernel); target <= 1.10"))
+    "at the margin, not reliably: simulate() / kernel per set of 7 interleaved runs (median "
+    "thread CPU, 10 s step steer at 1 kHz) 1.086, 1.096, 1.112, 1.116 (kernel ~27 ms; "
+    "beyond it ~3 ms: the log table's gather ~0.6 ms, the peak lookup ~0.55 ms, the frame "
+    "~0.15 ms, the finite check ~0.2 ms, setup and metadata ~1 ms); target <= 1.10 in "
+    "every set"))
 def test_simulate_within_10_percent_of_kernel():
     res = simulate("step-steer", duration=10.0)
     case = _case(res, 10.0)
     case["tables"] = build("step-steer", duration=10.0).tables()
-    k, s = [], []
-    for _ in range(7):
-        c0 = time.thread_time()
-        run(**case)
-        k.append(time.thread_time() - c0)
-        c0 = time.thread_time()
-        simulate("step-steer", duration=10.0)
-        s.append(time.thread_time() - c0)
-    assert np.median(s) / np.median(k) <= 1.10, (np.median(s), np.median(k))
+    ratios = []
+    for _ in range(3):
+        k, s = [], []
+        for _ in range(7):
+            c0 = time.thread_time()
+            run(**case)
+            k.append(time.thread_time() - c0)
+            c0 = time.thread_time()
+            simulate("step-steer", duration=10.0)
+            s.append(time.thread_time() - c0)
+        ratios.append(np.median(s) / np.median(k))
+    assert max(ratios) <= 1.10, ratios
 
 
 @pytest.mark.xfail(strict=True, reason=(
