@@ -57,13 +57,13 @@ def test_batch_per_core_throughput():
     "thread CPU, 10 s step steer at 1 kHz) 1.086, 1.096, 1.112, 1.116 (kernel ~27 ms; "
     "beyond it ~3 ms: the log table's gather ~0.6 ms, the peak lookup ~0.55 ms, the frame "
     "~0.15 ms, the finite check ~0.2 ms, setup and metadata ~1 ms); target <= 1.10 in "
-    "every set"))
+    "every one of 5 sets"))
 def test_simulate_within_10_percent_of_kernel():
     res = simulate("step-steer", duration=10.0)
     case = _case(res, 10.0)
     case["tables"] = build("step-steer", duration=10.0).tables()
     ratios = []
-    for _ in range(3):
+    for _ in range(5):
         k, s = [], []
         for _ in range(7):
             c0 = time.thread_time()
@@ -77,7 +77,7 @@ def test_simulate_within_10_percent_of_kernel():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "kernel step / four 4-wheel MF passes = 2.5-3.1 (profile, thread CPU: step ~2.8 us, MF "
+    "kernel step / four 4-wheel MF passes = 2.5-3.1, medians 2.75-2.98 (profile, thread CPU: step ~2.8 us, MF "
     "pass ~0.26 us, plant stage ~0.48 us); the four plant stages alone are ~1.9x; about a "
     "quarter of the kernel's samples are numba's atomic NRT_incref/NRT_decref (perf); "
     "target <= 1.5"))
