@@ -77,8 +77,8 @@ def test_simulate_within_10_percent_of_kernel():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "kernel step / four 4-wheel MF passes = 2.5-3.1, medians 2.75-2.98 (profile, thread CPU: step ~2.8 us, MF "
-    "pass ~0.26 us, plant stage ~0.48 us); the four plant stages alone are ~1.9x; about a "
+    "kernel step / four 4-wheel MF passes = 2.5-3.1, medians 2.75-2.98 (profile, thread "
+    "CPU: step ~2.8 us, MF pass ~0.23 us, plant stage ~0.48 us); the four plant stages alone are ~1.9x; about a "
     "quarter of the kernel's samples are numba's atomic NRT_incref/NRT_decref (perf); "
     "target <= 1.5"))
 def test_step_within_1_5_of_four_mf_passes():
