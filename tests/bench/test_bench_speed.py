@@ -10,11 +10,16 @@ figures; docs/bench_speed.md has them side by side with the commit before.
 The second is met (five sets of seven interleaved runs: 1.05-1.07 and one outlier 1.20;
 at the margin, 1.09-1.12, on a more loaded machine: the overhead is memory traffic, which
 other processes slow down more than the kernel's arithmetic); the test asserts the median of
-five sets. The last is not met: a strict xfail stating the measured figures.
+five sets, in a fresh interpreter (in one that has already run two dozen other cases the
+figures come out 1.11-1.13: see docs/bench_speed.md). The last is not met: a strict xfail
+stating the measured figures.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -38,11 +43,12 @@ def _case(res, duration, amplitude=0.02):
             "ctrl": _controls(scn, load_vehicle(), {}), "tables": scn.tables()}
 
 
-def test_batch_per_core_throughput():
+def _batch_ratios():
     res = simulate("step-steer", duration=1.0)
     long_case = _case(res, 16.0)
     shorts = [_case(res, 1.0, a) for a in np.linspace(0.01, 0.04, 16)]
     run(**long_case)
+    run_batch(shorts, workers=2)
     ratios = []
     for _ in range(3):
         c0 = time.process_time()
@@ -51,10 +57,10 @@ def test_batch_per_core_throughput():
         c0 = time.process_time()
         run_batch(shorts, workers=2)
         ratios.append(c_long / (time.process_time() - c0))
-    assert np.median(ratios) >= 0.9, ratios
+    return ratios
 
 
-def test_simulate_within_10_percent_of_kernel():
+def _simulate_ratios():
     res = simulate("step-steer", duration=10.0)
     case = _case(res, 10.0)
     case["tables"] = build("step-steer", duration=10.0).tables()
@@ -68,7 +74,28 @@ def test_simulate_within_10_percent_of_kernel():
             c0 = time.thread_time()
             simulate("step-steer", duration=10.0)
             s.append(time.thread_time() - c0)
-        ratios.append(np.median(s) / np.median(k))
+        ratios.append(float(np.median(s) / np.median(k)))
+    return ratios
+
+
+def _fresh(name: str) -> list:
+    """Run _<name>_ratios() in a fresh interpreter (as the benchmark does): in a process
+    that has already run many other cases the same figures come out a few per cent worse
+    (memory already fragmented, larger garbage-collector generations)."""
+    code = (f"import sys, json; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+            f"import test_bench_speed as t; print(json.dumps(t._{name}_ratios()))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env=dict(os.environ))
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_batch_per_core_throughput():
+    ratios = _fresh("batch")
+    assert np.median(ratios) >= 0.9, ratios
+
+
+def test_simulate_within_10_percent_of_kernel():
+    ratios = _fresh("simulate")
     assert np.median(ratios) <= 1.10, ratios
 
 
