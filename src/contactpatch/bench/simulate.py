@@ -7,8 +7,9 @@
 Model: 7-DOF double track (:mod:`contactpatch.vehicle.model`), RK4 with the controllers in the
 loop (:mod:`contactpatch.bench.integrate`), road map (:mod:`contactpatch.bench.road`), sensors
 (:mod:`contactpatch.bench.sensors`). Ground truth of the friction peak per sample: with the MF
-tyre, :func:`mf_longitudinal_peak` at each wheel's current load and road (tabulated per
-surface on 160 nodes over the run's load range, interpolated to 1e-5); with the Burckhardt
+tyre, :func:`mf_longitudinal_peak` at each wheel's current load and road (a table in load
+and friction scale built once per tyre and road, within 1e-6 of the numeric peak:
+:mod:`contactpatch.bench._peak_table`); with the Burckhardt
 tyre, the surface's closed form; with the brush tyre (:mod:`contactpatch.tyre.brush`), its own
 braking peak at each wheel's current load, road and the car's speed (golden section).
 """
@@ -17,14 +18,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from contactpatch._jit import kernel
+from contactpatch.bench import _log_table as lt
 from contactpatch.bench import controllers as ct
+from contactpatch.bench._peak_table import peaks_from_table
 from contactpatch.bench.abs_options import abs_mode, slip_target
 from contactpatch.bench.integrate import RunArrays, run
 from contactpatch.bench.manoeuvres import MANOEUVRES, build
@@ -47,7 +50,6 @@ MODEL_OPTIONS = ("relaxation", "aligning", "tau_load", "brake_tau", "abs", "vdc"
                  "rolling_resistance", "controls", "bias", "quantisation", "lowpass_hz")
 """Options of ``simulate`` that belong to the model/controllers, not to the manoeuvre."""
 
-_PEAK_NODES = 160
 _EXTRA_COLUMNS = {
     "true_ax": {"unit": "m/s^2", "frame": "ISO 8855 body, at CoG", "sign": "positive forward"},
     "true_ay": {"unit": "m/s^2", "frame": "ISO 8855 body, at CoG", "sign": "positive left"},
@@ -105,15 +107,36 @@ _LOADED_MAX = 64
 
 def _file_key(path: Path):
     st = path.stat()
-    return (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    key = str(path) if path.is_absolute() else (os.getcwd(), str(path))
+    resolved = _RESOLVED.get(key)
+    if resolved is None:
+        if len(_RESOLVED) >= _LOADED_MAX:
+            _RESOLVED.clear()
+        resolved = _RESOLVED[key] = str(path.resolve())
+    return (resolved, st.st_size, st.st_mtime_ns)
+
+
+_RESOLVED: dict = {}
+"""Absolute paths of the files named (path, with the working folder if relative -> resolved);
+the file's size and mtime are read every time."""
 
 
 def _memo(key, make):
-    if key not in _LOADED:
+    value = _LOADED.get(key)
+    if value is None:                   # (thread-safe: simulate_batch runs simulate on threads)
         if len(_LOADED) >= _LOADED_MAX:
             _LOADED.clear()
-        _LOADED[key] = make()
-    return _LOADED[key]
+        value = _LOADED[key] = make()
+    return value
+
+
+def _vehicle_dict(veh: VehicleParams) -> dict:
+    """veh.to_dict(), memoised per vehicle object; a fresh copy of its containers each call
+    (the values are numbers and strings)."""
+    entry = _memo(("vehicle-dict", id(veh)), lambda: (veh, veh.to_dict()))
+    if entry[0] is not veh:                     # an id reused by another object
+        return veh.to_dict()
+    return {k: (type(v)(v) if isinstance(v, (dict, list)) else v) for k, v in entry[1].items()}
 
 
 def _resolve_vehicle(vehicle) -> VehicleParams:
@@ -158,12 +181,6 @@ def _cornering_stiffness_per_load(tyre, fz: float) -> float:
     return -(fy_p - fy_m) / (2 * d) / fz
 
 
-@kernel
-def _peak_table(p, fz_nodes, mu, lam_out, mu_out):
-    for k in range(fz_nodes.size):
-        lam_out[k], mu_out[k] = mf_longitudinal_peak(p, fz_nodes[k], mu)
-
-
 def _true_peaks(tyre_model, tyre, surf, fz, wheel_surf, vx=None):
     """(lambda*, mu*) per sample and wheel, shape of fz (n, 4); vx [m/s] (n,): the speed that
     sets the brush tyre's sliding speed."""
@@ -178,16 +195,7 @@ def _true_peaks(tyre_model, tyre, surf, fz, wheel_surf, vx=None):
         lam[:] = surf[wheel_surf, md.S_LAMSTAR]
         mu[:] = surf[wheel_surf, md.S_MUSTAR]
         return lam, mu
-    lo, hi = float(fz.min()), float(fz.max())
-    pad = max(1.0, 0.01 * (hi - lo))
-    nodes = np.linspace(max(lo - pad, 1.0), hi + pad, _PEAK_NODES)
-    for s in np.unique(wheel_surf):
-        lt, mt = np.empty(nodes.size), np.empty(nodes.size)
-        _peak_table(tyre.p, nodes, surf[s, md.S_MU], lt, mt)
-        sel = wheel_surf == s
-        lam[sel] = np.interp(fz[sel], nodes, lt)
-        mu[sel] = np.interp(fz[sel], nodes, mt)
-    return lam, mu
+    return peaks_from_table(tyre.p, surf[:, md.S_MU], fz, wheel_surf)
 
 
 def _with_brush_table(tyre, surf, fz0):
@@ -302,6 +310,8 @@ def _check_finite(raw: RunArrays) -> None:
     for i, w in enumerate(WHEELS):
         names.update({md.OMEGA + i: f"omega_{w}", md.KAPPA + i: f"relaxed kappa_{w}",
                       md.TANA + i: f"relaxed tan(alpha)_{w}", md.TB + i: f"brake torque_{w}"})
+    if np.isfinite(raw.x.sum()) and np.isfinite(raw.out.sum()):
+        return          # a finite sum: every term is finite (a NaN or inf term makes it so)
     for what, arr, label in (("state", raw.x, lambda j: names.get(j, f"x[{j}]")),
                              ("output", raw.out, lambda j: f"out[{j}]")):
         bad = ~np.isfinite(arr)
@@ -450,7 +460,7 @@ def simulate(manoeuvre: str, vehicle=None, tyre=None, road=None, speed_kph=None,
 
         columns = {**_EXTRA_COLUMNS, **PRODUCTION_COLUMNS}
     meta = {
-        "sample_rate_hz": float(rate_hz), "vehicle": veh.to_dict(),
+        "sample_rate_hz": float(rate_hz), "vehicle": _vehicle_dict(veh),
         "tyre_file": str(getattr(tyr.params, "path", veh.tyre_file)),
         "tyre_sha256": tyr.sha256, "tyre_model": tyre_model, "manoeuvre": manoeuvre,
         "settings": {"speed_kph": scn.speed * 3.6, "duration_s": scn.duration,
@@ -534,34 +544,51 @@ def _production_table(x0, scn, plant, rd, ctrl, veh, tyr, tyre_model, surf, prof
 
 def _table(raw: RunArrays, veh, tyr, tyre_model, surf, rate_hz, sensor_opts, seed, plant_pv
            ) -> pd.DataFrame:
+    """The log table (docs/contract.md columns), assembled in one pass (bench/_log_table.py)."""
     x, u, o = raw.x, raw.u, raw.out
     raw_brake_applied = plant_pv[md.P_TAU_BRAKE] > 0.0
     fz = o[:, md.O_FZ:md.O_FZ + 4]
     lam_star, mu_star = _true_peaks(tyre_model, tyr, surf, fz, raw.wheel_surface, x[:, md.VX])
-    truth_sensors = {
-        "steer_angle": u[:, md.U_DELTA],
-        "steering_wheel_angle": u[:, md.U_DELTA] * veh.steering_ratio,
-        "yaw_rate": x[:, md.R], "ax": o[:, md.O_AX], "ay": o[:, md.O_AY],
-        **{f"omega_{w}": x[:, md.OMEGA + i] for i, w in enumerate(WHEELS)},
-        **{f"drive_torque_{w}": u[:, md.U_DRIVE + i] for i, w in enumerate(WHEELS)},
+    # the sensor channels' truth: (name, source, column, scale)
+    sensor_spec = [
+        ("steer_angle", lt.SRC_U, md.U_DELTA, 1.0),
+        ("steering_wheel_angle", lt.SRC_U, md.U_DELTA, float(veh.steering_ratio)),
+        ("yaw_rate", lt.SRC_X, md.R, 1.0), ("ax", lt.SRC_OUT, md.O_AX, 1.0),
+        ("ay", lt.SRC_OUT, md.O_AY, 1.0),
+        *[(f"omega_{w}", lt.SRC_X, md.OMEGA + i, 1.0) for i, w in enumerate(WHEELS)],
+        *[(f"drive_torque_{w}", lt.SRC_U, md.U_DRIVE + i, 1.0) for i, w in enumerate(WHEELS)],
         # the torque the hydraulic actuator applies (what an ESC unit estimates from its wheel
         # pressures), not the controllers' command (raw.u)
-        **{f"brake_torque_{w}": (x[:, md.TB + i] if raw_brake_applied else
-                                 u[:, md.U_BRAKE + i]) for i, w in enumerate(WHEELS)},
-        "vx_ref": x[:, md.VX],
-    }
-    sensors = apply_sensors(truth_sensors, float(rate_hz), sensor_opts, seed)
-    cols = {"t": raw.t, **sensors, "true_vx": x[:, md.VX], "true_vy": x[:, md.VY],
-            "true_yaw_rate": x[:, md.R], "true_ax": o[:, md.O_AX],
-            "true_ay": o[:, md.O_AY]}
+        *[(f"brake_torque_{w}", lt.SRC_X, md.TB + i, 1.0) if raw_brake_applied else
+          (f"brake_torque_{w}", lt.SRC_U, md.U_BRAKE + i, 1.0) for i, w in enumerate(WHEELS)],
+        ("vx_ref", lt.SRC_X, md.VX, 1.0),
+    ]
+    given = None
+    if not _ideal_sensors(sensor_opts):
+        # noise 'none' without bias or step: the channels are the truth (gathered); otherwise
+        # the sensor models run on the truth
+        truth = {name: x[:, c] if s == lt.SRC_X else (o[:, c] if s == lt.SRC_OUT else u[:, c])
+                 for name, s, c, _ in sensor_spec}
+        truth["steering_wheel_angle"] = u[:, md.U_DELTA] * veh.steering_ratio
+        given = apply_sensors(truth, float(rate_hz), sensor_opts, seed)
+        sensor_spec = [(name, lt.SRC_GIVEN, 0, 1.0) for name, *_ in sensor_spec]
+    spec = [("t", lt.SRC_T, 0, 1.0), *sensor_spec, ("true_vx", lt.SRC_X, md.VX, 1.0),
+            ("true_vy", lt.SRC_X, md.VY, 1.0), ("true_yaw_rate", lt.SRC_X, md.R, 1.0),
+            ("true_ax", lt.SRC_OUT, md.O_AX, 1.0), ("true_ay", lt.SRC_OUT, md.O_AY, 1.0)]
     for i, w in enumerate(WHEELS):
-        cols[f"true_fx_{w}"] = o[:, md.O_FX + i]
-        cols[f"true_fy_{w}"] = o[:, md.O_FY + i]
-        cols[f"true_fz_{w}"] = fz[:, i]
-        cols[f"true_kappa_{w}"] = o[:, md.O_KAPPA + i]
-        cols[f"true_alpha_{w}"] = o[:, md.O_ALPHA + i]
-        cols[f"true_mu_road_{w}"] = surf[raw.wheel_surface[:, i], md.S_MU]
-        cols[f"true_slip_peak_{w}"] = lam_star[:, i]
-        cols[f"true_mu_peak_{w}"] = mu_star[:, i]
-        cols[f"true_abs_active_{w}"] = raw.abs_active[:, i]
-    return pd.DataFrame(cols)
+        spec += [(f"true_fx_{w}", lt.SRC_OUT, md.O_FX + i, 1.0),
+                 (f"true_fy_{w}", lt.SRC_OUT, md.O_FY + i, 1.0),
+                 (f"true_fz_{w}", lt.SRC_OUT, md.O_FZ + i, 1.0),
+                 (f"true_kappa_{w}", lt.SRC_OUT, md.O_KAPPA + i, 1.0),
+                 (f"true_alpha_{w}", lt.SRC_OUT, md.O_ALPHA + i, 1.0),
+                 (f"true_mu_road_{w}", lt.SRC_MU_ROAD, i, 1.0),
+                 (f"true_slip_peak_{w}", lt.SRC_LAM, i, 1.0),
+                 (f"true_mu_peak_{w}", lt.SRC_MU, i, 1.0),
+                 (f"true_abs_active_{w}", lt.SRC_ABS, i, 1.0)]
+    return lt.gather_frame(spec, raw, surf[:, md.S_MU], lam_star, mu_star, given)
+
+
+def _ideal_sensors(opts: SensorOptions) -> bool:
+    """True if apply_sensors would return the true signals unchanged (bench/sensors.py)."""
+    return (opts.noise == "none" and not opts.bias and not opts.quantisation
+            and not opts.extra_noise)
