@@ -53,6 +53,13 @@ class OEConfig:
         Fit g with that prior (True), or pin it at 1 and add ``sig_gain * mu*`` to the sd of
         mu* (False, the default: one wheel's dynamics do not separate g from the friction
         level on the bench's production logs, docs/friction_oe.md).
+    gain_balance : bool
+        Identify each wheel's brake gain from the vehicle's force balance over the log
+        (estimators/_friction_gain.py, prior sd ``sig_gain``); the wheel's fit then uses that
+        gain, and its posterior sd replaces ``sig_gain`` in the mu* interval (a log face only).
+        Off by default: on the production dry-asphalt log one stop narrows the gains' sd from
+        0.15 to 0.11-0.14 only, and with the torque corrected the rear wheels' lambda*
+        interval alone (too narrow, docs/friction_oe.md "Diagnostic") would decide validity.
     sig_offset : float [-]
         Prior sd of the slip offset delta (mean 0).
     omega_noise : float [-]
@@ -83,6 +90,7 @@ class OEConfig:
     sig_e: float = 0.5
     sig_gain: float = 0.15
     fit_gain: bool = False
+    gain_balance: bool = False
     sig_offset: float = 0.01
     omega_noise: float = OE_NOISE["production"]
     w_floor: float = 0.25

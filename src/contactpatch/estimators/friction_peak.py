@@ -468,16 +468,24 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
 
     fz0 = wheel_loads(vehicle, np.zeros(1), np.zeros(1))[0]
     dt = 1.0 / config.samples.rate_hz
+    gain, gain_sd = np.ones(4), np.full(4, config.oe.sig_gain)
+    if config.oe.gain_balance and not config.oe.fit_gain:
+        from contactpatch.estimators._friction_gain import brake_gains
+
+        gain, gain_sd = brake_gains(s, vehicle, config.oe.sig_gain, config.samples.brake_on,
+                                    config.samples.v_min)
     results = []
     for ev in s.events:
         sl = slice(ev.start, ev.stop)
-        lam, mu = s.lam[sl, ev.wheel], s.mu[sl, ev.wheel]
-        c0, e0 = shape_prior(vehicle, float(np.mean(s.fz[sl, ev.wheel])))
-        oe = dataclasses.replace(config.oe, c0=c0, e0=e0)
+        w = ev.wheel
+        mb = gain[w] * s.mu_brake[sl, w]
+        lam, mu = s.lam[sl, w], s.mu[sl, w] + (gain[w] - 1.0) * s.mu_brake[sl, w]
+        c0, e0 = shape_prior(vehicle, float(np.mean(s.fz[sl, w])))
+        oe = dataclasses.replace(config.oe, c0=c0, e0=e0, sig_gain=float(gain_sd[w]))
         hit = np.nonzero(lam >= config.abs_threshold)[0]
         abs_sample = int(hit[0]) + 1 if len(hit) else 0
         floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
-        track = identify_oe(lam, mu, s.mu_brake[sl, ev.wheel], oe, floor,
+        track = identify_oe(lam, mu, mb, oe, floor,
                             nmax=config.samples.pool_samples)
         if ev.n < config.oe.n_min:
             # the seed's contract for an event too short to estimate: no estimate (flag 0),

@@ -161,6 +161,11 @@ class FrictionSamples:
     mu_brake : numpy.ndarray, shape (n, 4), optional [-]
         The brake-torque part of ``mu``, T_brake/(R Fz) (the wheel-dynamics fit scales it by
         the brake gain).
+    ax : numpy.ndarray, shape (n,), optional [m/s^2]
+        Longitudinal acceleration (compensated when the config says so, filtered, not lagged),
+        ISO 8855 (ax < 0 braking): the force balance that identifies the brake gains.
+    v : numpy.ndarray, shape (n,), optional [m/s]
+        Vehicle speed (filtered), ISO 8855 x.
     """
 
     t: np.ndarray
@@ -172,6 +177,8 @@ class FrictionSamples:
     valid: np.ndarray | None = None
     row_valid: np.ndarray | None = None
     mu_brake: np.ndarray | None = None
+    ax: np.ndarray | None = None
+    v: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -301,6 +308,7 @@ def compute_samples(
     dom = dxf[idx, _OMEGA]
     om, tb, td = x[:, _OMEGA], x[:, _BRAKE], x[:, _DRIVE]
     vv, axf, ayf, rr = x[:, _U.V], x[:, _U.AX], x[:, _U.AY], x[:, _U.R]
+    ax_bal = axf.copy()
     if opt.load_lag_s > 0.0:
         acc = slice(_U.AX, _U.AY + 1)
         xf[:, acc] = _load_lag(xf[:, acc], dt, opt.load_lag_s)
@@ -330,7 +338,7 @@ def compute_samples(
     guard = int(np.ceil(np.sqrt(2.0) / (2 * np.pi * opt.filter_hz) * opt.rate_hz))
     events = find_events(brake_raw[idx], vv, lam, opt, guard, valid=valid)
     return FrictionSamples(t=t[idx], index=idx, lam=lam, mu=mu, fz=fz, events=events,
-                           valid=valid, row_valid=row_valid, mu_brake=mu_brake)
+                           valid=valid, row_valid=row_valid, mu_brake=mu_brake, ax=ax_bal, v=vv)
 
 
 def _compensate(u: np.ndarray, fin: np.ndarray, dt: float, vp: VehicleParams,
