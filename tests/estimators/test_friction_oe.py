@@ -58,6 +58,36 @@ def test_peak_of_the_kernel_matches_a_bounded_minimisation():
     assert ok and abs(lam - 0.170) < 1e-3 and abs(mu - 1.17) < 5e-3
 
 
+@pytest.mark.parametrize("fam", [0, 1])
+def test_analytic_jacobian_matches_central_differences(fam):
+    """The residuals' analytic Jacobian (both families, every parameter) against central
+    differences of the residual function (step 1e-6 relative: truncation ~1e-12, rounding
+    ~1e-10 of terms of order 1, hence a tolerance of 1e-6 relative to the largest entry)."""
+    rng = np.random.default_rng(2)
+    sl = np.ascontiguousarray(rng.uniform(0.0, 0.3, (12, 4)))
+    wa = rng.uniform(0.0, 0.5, 12)
+    wb = rng.uniform(0.3, 1.0, 12)
+    p = (np.array([1.1, 12.0, 1.6, 0.4, 0.95, 0.003]) if fam == 0
+         else np.array([1.2, 24.0, 0.5, 0.95, 0.003, 0.0]))
+    r = np.empty(12)
+    jac = np.empty((12, k.NPAR))
+    ss = k._jacobian(fam, p, sl, wa, wb, r, jac)
+    ref_r = np.empty(12)
+    assert ss == pytest.approx(k._residuals(fam, p, sl, wa, wb, ref_r), rel=1e-14)
+    np.testing.assert_allclose(r, ref_r, rtol=0, atol=1e-14)
+    num = np.empty_like(jac)
+    for i in range(k.NPAR):
+        h = 1e-6 * (abs(p[i]) + 1e-2)
+        a, b = p.copy(), p.copy()
+        a[i] += h
+        b[i] -= h
+        ra, rb = np.empty(12), np.empty(12)
+        k._residuals(fam, a, sl, wa, wb, ra)
+        k._residuals(fam, b, sl, wa, wb, rb)
+        num[:, i] = (ra - rb) / (2 * h)
+    np.testing.assert_allclose(jac, num, rtol=0, atol=1e-6 * np.abs(num).max())
+
+
 def test_noise_free_pooled_event_recovers_the_peak_and_is_valid():
     """Noise-free samples on the fitted family, through the peak: lambda* within 0.5 %, mu*
     within 0.2 % (the prior on C, E pulls slightly), status valid."""

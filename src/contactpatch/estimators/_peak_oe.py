@@ -152,17 +152,56 @@ def _prior_cost(p, p0, pinv):
 
 
 @kernel
-def _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work):
-    """Forward-difference Jacobian of the data residuals (m, NPAR)."""
+def _jacobian(fam, p, sl, wa, wb, r, jac):
+    """Residuals r (m,) and their analytic Jacobian jac (m, NPAR) in one pass; returns the sum
+    of squares. MF: mu = D sin(C th), th = atan(phi), phi = Bu - E (Bu - atan Bu), u = lam +
+    delta; Burckhardt: mu = c1 (1 - exp(-c2 u)) - c3 u (tests: against central differences)."""
     m = sl.shape[0]
-    for i in range(NPAR):
-        h = 1e-7 * (abs(p[i]) + 1e-2)
-        for k in range(NPAR):
-            tmp[k] = p[k]
-        tmp[i] = p[i] + h
-        _residuals(fam, tmp, sl, wa, wb, work)
-        for j in range(m):
-            jac[j, i] = (work[j] - r[j]) / h
+    h = sl.shape[1]
+    ss = 0.0
+    for j in range(m):
+        for i in range(NPAR):
+            jac[j, i] = 0.0
+        acc = 0.0
+        if fam == 0:
+            d, b, c, e, dl = p[0], p[1], p[2], p[3], p[5]
+            for q in range(h):
+                u = sl[j, q] + dl
+                bu = b * u
+                at = math.atan(bu)
+                phi = bu - e * (bu - at)
+                th = math.atan(phi)
+                sn = math.sin(c * th)
+                cs = math.cos(c * th)
+                acc += d * sn
+                dmu_dphi = d * cs * c / (1.0 + phi * phi)
+                dphi_dbu = 1.0 - e * (1.0 - 1.0 / (1.0 + bu * bu))
+                jac[j, 0] -= sn
+                jac[j, 1] -= dmu_dphi * dphi_dbu * u
+                jac[j, 2] -= d * cs * th
+                jac[j, 3] += dmu_dphi * (bu - at)
+                jac[j, 5] -= dmu_dphi * dphi_dbu * b
+            g = p[4]
+            for i in (0, 1, 2, 3, 5):
+                jac[j, i] /= h
+            jac[j, 4] = wb[j]
+        else:
+            c1, c2, c3, dl = p[0], p[1], p[2], p[4]
+            for q in range(h):
+                u = sl[j, q] + dl
+                ex = math.exp(-c2 * u)
+                acc += c1 * (1.0 - ex) - c3 * u
+                jac[j, 0] -= 1.0 - ex
+                jac[j, 1] -= c1 * u * ex
+                jac[j, 2] += u
+                jac[j, 4] -= c1 * c2 * ex - c3
+            g = p[3]
+            for i in (0, 1, 2, 4):
+                jac[j, i] /= h
+            jac[j, 3] = wb[j]
+        r[j] = wa[j] + g * wb[j] - acc / h
+        ss += r[j] * r[j]
+    return ss
 
 
 @kernel
@@ -181,14 +220,13 @@ def _lm(fam, p, cfg, s2, sl, wa, wb, iters):
     r = np.empty(m)
     work = np.empty(m)
     jac = np.empty((m, NPAR))
-    tmp = np.empty(NPAR)
     trial = np.empty(NPAR)
     _clip(fam, p)
     cost = _residuals(fam, p, sl, wa, wb, r) / s2 + _prior_cost(p, p0, pinv)
     damp = 1e-3
     rel = 1.0
     for _ in range(iters):
-        _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work)
+        _jacobian(fam, p, sl, wa, wb, r, jac)
         hes = jac.T @ jac / s2
         grad = jac.T @ r / s2
         for i in range(NPAR):
@@ -286,11 +324,8 @@ def _peak_cov(fam, p, cfg, s2, tau, sl, wa, wb, cov_out):
     pinv = np.empty(NPAR)
     _prior(fam, cfg, p0, pinv)
     r = np.empty(m)
-    work = np.empty(m)
     jac = np.empty((m, NPAR))
-    tmp = np.empty(NPAR)
-    _residuals(fam, p, sl, wa, wb, r)
-    _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work)
+    _jacobian(fam, p, sl, wa, wb, r, jac)
     hes = jac.T @ jac / (tau * s2)
     for i in range(NPAR):
         hes[i, i] += pinv[i] + 1e-12
