@@ -220,3 +220,37 @@ def _timed(fn, time):
     t0 = time.perf_counter()
     fn()
     return time.perf_counter() - t0
+
+
+def test_brake_gains_from_the_force_balance_recover_known_gains():
+    """Synthetic stop: four wheels whose brake torques cycle out of phase (ABS at 7-11 Hz),
+    true gains (0.9, 1.0, 1.1, 0.95), the force balance -m ax = sum g_i T_i/R + drag plus
+    white accelerometer noise (0.1 m/s^2) and an offset of 0.3 m/s^2: the posterior means
+    are within 3 posterior sd of the truth and the sd are well below the prior's 0.15; with
+    no braking samples the prior comes back."""
+    from types import SimpleNamespace
+
+    from contactpatch.estimators._friction_gain import brake_gains
+    from contactpatch.vehicle.params import load_vehicle
+
+    vp = load_vehicle()
+    rng = np.random.default_rng(4)
+    n = 800
+    t = np.arange(n) / 200.0
+    g_true = np.array([0.9, 1.0, 1.1, 0.95])
+    tb = np.column_stack([(1400.0 if w < 2 else 500.0)
+                          * (1.0 + 0.35 * np.sin(2 * np.pi * f * t + ph))
+                          for w, (f, ph) in enumerate(((7.0, 0.0), (8.3, 1.0), (9.7, 2.0),
+                                                       (11.0, 3.0)))])
+    fz = np.tile([5000.0, 5000.0, 2500.0, 2500.0], (n, 1))
+    v = np.full(n, 20.0)
+    force = (g_true * tb).sum(axis=1) / vp.rw + 0.5 * vp.rho_air * vp.cda * v ** 2
+    ax = -force / vp.m + 0.3 + 0.1 * rng.standard_normal(n)
+    mb = tb / (vp.rw * fz)
+    s = SimpleNamespace(t=t, mu=mb.copy(), mu_brake=mb, fz=fz, ax=ax, v=v, valid=None)
+    g, sd = brake_gains(s, vp, 0.15)
+    assert np.all(np.abs(g - g_true) <= 3 * sd), (g, sd)
+    assert np.all(sd < 0.05), sd
+    s0 = SimpleNamespace(t=t, mu=mb * 0, mu_brake=mb * 0, fz=fz, ax=ax, v=v, valid=None)
+    g0, sd0 = brake_gains(s0, vp, 0.15)
+    assert np.all(g0 == 1.0) and np.all(sd0 == 0.15)
