@@ -60,6 +60,9 @@ class OEConfig:
         Off by default: on the production dry-asphalt log one stop narrows the gains' sd from
         0.15 to 0.11-0.14 only, and with the torque corrected the rear wheels' lambda*
         interval alone (too narrow, docs/friction_oe.md "Diagnostic") would decide validity.
+    relaxed_slip : bool
+        Fit the curve against the tyre's relaxed slip (friction_samples ``relaxation``, the
+        believed .tir's relaxation length at the estimated load) instead of the kinematic slip.
     sig_offset : float [-]
         Prior sd of the slip offset delta (mean 0).
     omega_noise : float [-]
@@ -91,6 +94,7 @@ class OEConfig:
     sig_gain: float = 0.15
     fit_gain: bool = False
     gain_balance: bool = False
+    relaxed_slip: bool = False
     sig_offset: float = 0.01
     omega_noise: float = OE_NOISE["production"]
     w_floor: float = 0.25

@@ -440,8 +440,8 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
     oe = config.method == "oe"
     # kinematic slip: it lines up with the friction samples (the same filter's delay); the
     # relaxed slip lags them by sigma/v (docs/friction_oe.md, "Alignment")
-    scfg = dataclasses.replace(config.samples, pool=True, relaxation=False) if oe \
-        else config.samples
+    scfg = dataclasses.replace(config.samples, pool=True,
+                               relaxation=config.oe.relaxed_slip) if oe else config.samples
     s = compute_samples(t, omega, brake, drive, speed, ax, ay, yaw, vehicle,
                         radius=radius, config=scfg)
     if oe:
