@@ -211,6 +211,57 @@ def _clip(fam, p):
 
 
 @kernel
+def _normal(jac, r, s2, hes, grad):
+    """hes = J^T J/s2, grad = J^T r/s2 (NPAR, NPAR) and (NPAR,), by loops: a 6 x 6 product
+    is cheaper in place than through BLAS."""
+    m = jac.shape[0]
+    for a in range(NPAR):
+        grad[a] = 0.0
+        for b in range(NPAR):
+            hes[a, b] = 0.0
+    for j in range(m):
+        for a in range(NPAR):
+            ja = jac[j, a]
+            grad[a] += ja * r[j]
+            for b in range(a, NPAR):
+                hes[a, b] += ja * jac[j, b]
+    for a in range(NPAR):
+        grad[a] /= s2
+        for b in range(a, NPAR):
+            hes[a, b] /= s2
+            hes[b, a] = hes[a, b]
+
+
+@kernel
+def _chol_solve(a, b, x, lw):
+    """Solve a x = b for a symmetric positive-definite (NPAR, NPAR) by Cholesky (lw: work
+    (NPAR, NPAR)); returns False if a is not positive definite."""
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            acc = a[i, j]
+            for k in range(j):
+                acc -= lw[i, k] * lw[j, k]
+            if i == j:
+                if acc <= 0.0:
+                    return False
+                lw[i, i] = math.sqrt(acc)
+            else:
+                lw[i, j] = acc / lw[j, j]
+    for i in range(n):
+        acc = b[i]
+        for k in range(i):
+            acc -= lw[i, k] * x[k]
+        x[i] = acc / lw[i, i]
+    for i in range(n - 1, -1, -1):
+        acc = x[i]
+        for k in range(i + 1, n):
+            acc -= lw[k, i] * x[k]
+        x[i] = acc / lw[i, i]
+    return True
+
+
+@kernel
 def _lm(fam, p, cfg, s2, sl, wa, wb, iters):
     """Levenberg-Marquardt on sum r^2/s2 + prior; p updated in place; returns the cost."""
     m = sl.shape[0]
@@ -221,23 +272,32 @@ def _lm(fam, p, cfg, s2, sl, wa, wb, iters):
     work = np.empty(m)
     jac = np.empty((m, NPAR))
     trial = np.empty(NPAR)
+    hes = np.empty((NPAR, NPAR))
+    a = np.empty((NPAR, NPAR))
+    lw = np.zeros((NPAR, NPAR))
+    grad = np.empty(NPAR)
+    ngrad = np.empty(NPAR)
+    step = np.empty(NPAR)
     _clip(fam, p)
     cost = _residuals(fam, p, sl, wa, wb, r) / s2 + _prior_cost(p, p0, pinv)
     damp = 1e-3
     rel = 1.0
     for _ in range(iters):
         _jacobian(fam, p, sl, wa, wb, r, jac)
-        hes = jac.T @ jac / s2
-        grad = jac.T @ r / s2
+        _normal(jac, r, s2, hes, grad)
         for i in range(NPAR):
             hes[i, i] += pinv[i]
             grad[i] += pinv[i] * (p[i] - p0[i])
+            ngrad[i] = -grad[i]
         improved = False
         for _try in range(8):
-            a = hes.copy()
             for i in range(NPAR):
+                for j in range(NPAR):
+                    a[i, j] = hes[i, j]
                 a[i, i] += damp * (hes[i, i] + 1e-12)
-            step = np.linalg.solve(a, -grad)
+            if not _chol_solve(a, ngrad, step, lw):
+                damp *= 10.0
+                continue
             for i in range(NPAR):
                 trial[i] = p[i] + step[i]
             _clip(fam, trial)
@@ -326,10 +386,22 @@ def _peak_cov(fam, p, cfg, s2, tau, sl, wa, wb, cov_out):
     r = np.empty(m)
     jac = np.empty((m, NPAR))
     _jacobian(fam, p, sl, wa, wb, r, jac)
-    hes = jac.T @ jac / (tau * s2)
+    hes = np.empty((NPAR, NPAR))
+    grad = np.empty(NPAR)
+    _normal(jac, r, tau * s2, hes, grad)
     for i in range(NPAR):
         hes[i, i] += pinv[i] + 1e-12
-    cov_out[:, :] = np.linalg.inv(hes)
+    lw = np.zeros((NPAR, NPAR))
+    e = np.zeros(NPAR)
+    col = np.empty(NPAR)
+    for i in range(NPAR):
+        e[i] = 1.0
+        if not _chol_solve(hes, e, col, lw):
+            cov_out[:, :] = np.linalg.inv(hes)
+            return
+        for k in range(NPAR):
+            cov_out[k, i] = col[k]
+        e[i] = 0.0
 
 
 @kernel
