@@ -17,6 +17,7 @@ for coloured residuals (Bartlett-weighted autocorrelation), plus the spread.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +27,7 @@ from contactpatch.estimators import _peak_oe as _k
 from contactpatch.estimators._friction_config import OE_NOISE, OEConfig, PeakTrack
 
 __all__ = ["OEConfig", "OETrack", "OE_NOISE", "WheelDynamicsPeakEstimator", "identify_oe",
-           "noise_floor", "shape_prior"]
+           "noise_floor", "shape_prior", "slip_model_spread"]
 
 def noise_floor(cfg: OEConfig, jw: float, rw: float, fz: float, dt: float,
                 v_ref: float = 25.0) -> float:
@@ -242,3 +243,59 @@ class WheelDynamicsPeakEstimator:
         _k.process(self._packed, *self._state, self._lam, self._a, self._b, self._out)
         r = self._out[0]
         return (r[0], r[1], r[2], r[3], int(r[4]))
+
+
+def slip_model_spread(track: OETrack, alt: OETrack, lam: np.ndarray,
+                      config: OEConfig | None = None) -> OETrack:
+    """Widen lambda*'s interval by the disagreement of a fit against another slip model.
+
+    The fit against the relaxed slip (``track``) and the same event fitted against the
+    kinematic slip (``alt``) differ by the tyre's relaxation, which neither models exactly
+    (the believed relaxation length, the filter's delay): var(lambda*) += w (lambda*_1 -
+    lambda*_2)^2 with w = ``w_floor`` (at least half the disagreement as an sd), on the
+    samples that carry an estimate (valid or wide). A valid sample whose widened interval no
+    longer meets the validity rule (docs/friction_oe.md, code 2) is flagged: wide interval
+    (8) if the peak was reached, else no peak (4, the lower bound: the largest slip seen, the
+    friction used, sd 1). Never narrows an interval.
+
+    Parameters
+    ----------
+    track : OETrack
+        The primary fit (relaxed slip).
+    alt : OETrack
+        The same event against the other slip.
+    lam : numpy.ndarray, shape (n,) [-]
+        The primary fit's slip samples (for the largest slip seen).
+    config : OEConfig, optional
+        ``w_floor``, ``tol``, ``tol_reached``, ``mu_low``, ``peak_frac``.
+
+    Returns
+    -------
+    OETrack
+        ``track`` with the widened lambda* sd, the status re-checked, ``spread`` the larger
+        of the two spreads.
+    """
+    cfg = config or OEConfig()
+    st = track.status.astype(np.int8).copy()
+    has = (st == 2) | (st == 8)
+    d = track.lam_star - alt.lam_star
+    lsd = np.where(has, np.minimum(np.sqrt(track.lam_star_sd ** 2 + cfg.w_floor * d * d), 1.0),
+                   track.lam_star_sd)
+    lam_s, mu_s, msd = track.lam_star, track.mu_star, track.mu_star_sd
+    within = (2 * lsd <= cfg.tol * lam_s) & (2 * msd <= cfg.tol * mu_s)
+    seen = np.maximum.accumulate(np.asarray(lam, float)) + track.offset
+    reached = seen >= cfg.peak_frac * lam_s
+    ok = within | (reached & (mu_s >= cfg.mu_low) & (2 * lsd <= cfg.tol_reached * lam_s)
+                   & (2 * msd <= cfg.tol_reached * mu_s))
+    lam_o, mu_o, msd_o = lam_s.copy(), mu_s.copy(), msd.copy()
+    wide = (st == 2) & ~ok & reached
+    nopk = (st == 2) & ~ok & ~reached
+    st[wide] = 8
+    st[nopk] = 4
+    lam_o[nopk] = np.maximum(seen[nopk], 0.0)
+    mu_o[nopk] = np.maximum(track.mu_used[nopk], 0.0)
+    lsd[nopk] = 1.0
+    msd_o[nopk] = 1.0
+    return dataclasses.replace(track, lam_star=lam_o, mu_star=mu_o, lam_star_sd=lsd,
+                               mu_star_sd=msd_o, status=st,
+                               spread=np.maximum(track.spread, np.abs(d) * has))

@@ -438,14 +438,19 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
         raise InputError(f"speed must have one value per row ({len(t)}), got {speed.shape}",
                          channel="speed")
     oe = config.method == "oe"
-    # kinematic slip: it lines up with the friction samples (the same filter's delay); the
-    # relaxed slip lags them by sigma/v (docs/friction_oe.md, "Alignment")
+    # kinematic slip by default; on production logs the relaxed slip, widened by the kinematic
+    # fit's disagreement (docs/friction_oe.md, "Slip")
     scfg = dataclasses.replace(config.samples, pool=True,
                                relaxation=config.oe.relaxed_slip) if oe else config.samples
     s = compute_samples(t, omega, brake, drive, speed, ax, ay, yaw, vehicle,
                         radius=radius, config=scfg)
     if oe:
-        return _identify_log_oe(s, vehicle, config, len(df), state)
+        alt = None
+        if config.oe.relaxed_slip:     # the kinematic slip's fit widens lambda* (spread)
+            alt = compute_samples(t, omega, brake, drive, speed, ax, ay, yaw, vehicle,
+                                  radius=radius,
+                                  config=dataclasses.replace(scfg, relaxation=False)).lam
+        return _identify_log_oe(s, vehicle, config, len(df), state, alt)
     results = []
     for ev in s.events:
         lam = s.lam[ev.start:ev.stop, ev.wheel]
@@ -461,9 +466,15 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
 
 
 def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: FrictionPeakConfig,
-                     n_rows: int, state) -> FrictionPeakResult:
-    """The wheel-dynamics fit on every pooled event of one log (method "oe")."""
-    from contactpatch.estimators.friction_oe import identify_oe, noise_floor, shape_prior
+                     n_rows: int, state, lam_alt=None) -> FrictionPeakResult:
+    """The wheel-dynamics fit on every pooled event of one log (method "oe"); ``lam_alt``: the
+    other slip model's samples, whose fit widens lambda* (friction_oe.slip_model_spread)."""
+    from contactpatch.estimators.friction_oe import (
+        identify_oe,
+        noise_floor,
+        shape_prior,
+        slip_model_spread,
+    )
     from contactpatch.vehicle.loads import wheel_loads
 
     fz0 = wheel_loads(vehicle, np.zeros(1), np.zeros(1))[0]
@@ -485,8 +496,11 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
         hit = np.nonzero(lam >= config.abs_threshold)[0]
         abs_sample = int(hit[0]) + 1 if len(hit) else 0
         floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
-        track = identify_oe(lam, mu, mb, oe, floor,
-                            nmax=config.samples.pool_samples)
+        track = identify_oe(lam, mu, mb, oe, floor, nmax=config.samples.pool_samples)
+        if lam_alt is not None:
+            alt = identify_oe(lam_alt[sl, w], mu, mb, oe, floor,
+                              nmax=config.samples.pool_samples)
+            track = slip_model_spread(track, alt, lam, oe)
         if ev.n < config.oe.n_min:
             # the seed's contract for an event too short to estimate: no estimate (flag 0),
             # the hold unchanged
@@ -552,7 +566,9 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
     FrictionPeakConfig
         The default settings with ``samples.torque_lowpass_hz`` set from ``meta``; on a
         production-profile log (``meta['noise']``) the ESC's compensations of ax, ay, yaw rate
-        are on (``compensate_attitude``, ``learn_offsets``; docs/sensors.md).
+        are on (``compensate_attitude``, ``learn_offsets``; docs/sensors.md), and the OE fit
+        takes the brake gains from the force balance and the relaxed slip
+        (``gain_balance``, ``relaxed_slip``).
     """
     from contactpatch.estimators._conditioning import production_log
 
@@ -560,8 +576,10 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
     profile = "production" if prod else str((meta or {}).get("noise", "none"))
     # the brake torque of a production log is modelled (pressure x believed gain, +-15 %
     # pad friction); the bench's none/paper logs carry the plant's torque
+    # production: the gains from the force balance, the fit against the relaxed slip with
+    # the kinematic fit's spread (docs/friction_oe.md, "Second pass")
     oe = OEConfig(omega_noise=OE_NOISE.get(profile, OE_NOISE["production"]),
-                  sig_gain=0.15 if prod else 0.02)
+                  sig_gain=0.15 if prod else 0.02, gain_balance=prod, relaxed_slip=prod)
     return FrictionPeakConfig(
         method="oe",
         samples=FrictionSampleConfig(torque_lowpass_hz=sensor_lowpass_hz(meta),
