@@ -274,3 +274,30 @@ def test_brake_gains_from_the_force_balance_recover_known_gains():
     s0 = SimpleNamespace(t=t, mu=mb * 0, mu_brake=mb * 0, fz=fz, ax=ax, v=v, valid=None)
     g0, sd0 = brake_gains(s0, vp, 0.15)
     assert np.all(g0 == 1.0) and np.all(sd0 == 0.15)
+
+
+def test_slip_model_spread_widens_and_demotes_but_never_narrows():
+    """The second slip model's fit: an identical fit leaves the track as it is; a fit 30 %
+    away widens lambda*'s sd to at least half the disagreement, and a valid estimate whose
+    widened interval fails the rule becomes 'wide interval' (peak reached) or 'no peak'."""
+    import dataclasses
+
+    from contactpatch.estimators.friction_oe import slip_model_spread
+
+    lam_star, mu_star = true_peak()
+    lam = abs_slip(lam_star)
+    tr = identify_oe(lam, mf(lam), mf(lam), OEConfig(c0=C, e0=E, sig_gain=0.0), s_floor=1e-3)
+    assert tr.status[-1] == 2
+    same = slip_model_spread(tr, tr, lam)
+    np.testing.assert_array_equal(same.lam_star_sd, tr.lam_star_sd)
+    np.testing.assert_array_equal(same.status, tr.status)
+    far = dataclasses.replace(tr, lam_star=tr.lam_star * 1.3)
+    out = slip_model_spread(tr, far, lam)
+    v = tr.status == 2
+    assert np.all(out.lam_star_sd >= tr.lam_star_sd)
+    assert np.all(out.lam_star_sd[v] >= 0.5 * 0.3 * tr.lam_star[v] - 1e-12)
+    assert out.status[-1] == 8 and not np.any(out.status == 2), np.unique(out.status)
+    short = lam * 0.5        # the peak not reached: the lower bound, sd 1
+    out2 = slip_model_spread(tr, far, short)
+    assert out2.status[-1] == 4 and out2.lam_star_sd[-1] == 1.0
+    assert out2.lam_star[-1] == pytest.approx(short.max() + tr.offset[-1])
