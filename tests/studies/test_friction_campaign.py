@@ -51,11 +51,11 @@ def test_no_valid_oe_estimate_beyond_3_sd_on_dry_production(dry_production):
 
 @pytest.mark.xfail(strict=True, reason=(
     "target: >= 80 % of events valid with median |lambda %| <= 3 and |mu %| <= 2 on dry "
-    "asphalt, production, MF truth. Measured on this case after the second pass (gains from "
-    "the force balance, relaxed slip with the kinematic fit's spread; 90 km/h, seed 0, "
-    "estimated speed): FR valid (lambda* -5.1 %, sd 11.9 %; mu* -4.5 %), FL 'wide interval' "
-    "(-7.0 %, sd 17.7 %), RL, RR 'no peak' (lower bound +28.2 / +25.7 %): 1 of 4 valid. Over "
-    "four grip surfaces (16 events, MF): median |lambda %| 19.3, |mu %| 6.0, 2 of 16 valid "
+    "asphalt, production, MF truth. Measured on this case after the second pass (relaxed "
+    "slip widened by the kinematic fit's spread; 90 km/h, seed 0, estimated speed): no wheel "
+    "valid; FL, FR 'wide interval' (lambda* -11.5 / -10.4 %, sd 18.6 / 10.2 %; mu* +7.7 / "
+    "+7.1 %), RL, RR 'no peak' (lower bound +28.3 / +25.8 %). Over four grip surfaces (16 "
+    "events, MF): median |lambda %| 18.8 (first pass 24.8), |mu %| 7.4 (5.7), 0 of 16 valid "
     "(docs/friction_oe.md, 'Second pass')."))
 def test_target_valid_share_and_accuracy_on_dry_production(dry_production):
     d = _oe(dry_production)

@@ -567,8 +567,7 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
         The default settings with ``samples.torque_lowpass_hz`` set from ``meta``; on a
         production-profile log (``meta['noise']``) the ESC's compensations of ax, ay, yaw rate
         are on (``compensate_attitude``, ``learn_offsets``; docs/sensors.md), and the OE fit
-        takes the brake gains from the force balance and the relaxed slip
-        (``gain_balance``, ``relaxed_slip``).
+        runs against the relaxed slip (``relaxed_slip``).
     """
     from contactpatch.estimators._conditioning import production_log
 
@@ -576,10 +575,10 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
     profile = "production" if prod else str((meta or {}).get("noise", "none"))
     # the brake torque of a production log is modelled (pressure x believed gain, +-15 %
     # pad friction); the bench's none/paper logs carry the plant's torque
-    # production: the gains from the force balance, the fit against the relaxed slip with
-    # the kinematic fit's spread (docs/friction_oe.md, "Second pass")
+    # production: the fit against the relaxed slip with the kinematic fit's spread; the gains
+    # from the force balance stay off (biased by 4-5 sd on snow; docs/friction_oe.md)
     oe = OEConfig(omega_noise=OE_NOISE.get(profile, OE_NOISE["production"]),
-                  sig_gain=0.15 if prod else 0.02, gain_balance=prod, relaxed_slip=prod)
+                  sig_gain=0.15 if prod else 0.02, relaxed_slip=prod)
     return FrictionPeakConfig(
         method="oe",
         samples=FrictionSampleConfig(torque_lowpass_hz=sensor_lowpass_hz(meta),
