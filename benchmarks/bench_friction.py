@@ -18,8 +18,11 @@ Run: ``python benchmarks/bench_friction.py [--study]``. Prints ratios measured i
    online step from Python [us per wheel-sample] (streaming objects on a pooled 260-sample
    event) and the batch real-time factor of the whole pipeline on a 200 Hz production log
    under the threshold ABS (targets: <= 20 us, >= 1000x). Figures: docs/friction_oe.md.
-   Measured (load 10.8 on 2 cores, shared): OE step 56 us, RLS step 8.0 us per wheel-sample;
-   OE batch 16 ms per 260-sample event; whole pipeline OE 30x, RLS 208x real time (4.76 s log).
+   Measured (2 shared cores): first pass (forward-difference Jacobian) OE step 56 us at load
+   10.8 (32.7 us at load 4.6), batch 7.9-16 ms per 260-sample event; second pass (analytic
+   Jacobian, Cholesky) OE step 9.0 us (RLS 7.7 us) per wheel-sample, batch 1.7 ms per event;
+   whole pipeline on a 4.75 s production log OE 100x (kinematic slip only) and 44x with the
+   production default's two slip models at load 10.5, RLS 446x (targets: step met, batch not).
 
 Measured (2 cores, best of 9, load average 0.5 before and after): RLS 2159 events/s (1409x a
 scipy refit per sample, 13.5x one batch fit), RML+ML 1859 events/s; whole pipeline 1151x real
@@ -201,7 +204,7 @@ def oe_speed() -> None:
     t_oe = _best_of(oe_stream, repeat=5) / n
     t_rls = _best_of(rls_stream, repeat=5) / n
     t_batch = _best_of(lambda: identify_oe(lam, mu, mu), repeat=5)
-    print("5. online step from Python, one pooled event of 260 samples (refit every 20)")
+    print("5. online step from Python, one pooled event of 260 samples (refit every 40)")
     print(f"   OE  step  {1e6 * t_oe:8.1f} us per wheel-sample (target <= 20 us)")
     print(f"   RLS step  {1e6 * t_rls:8.1f} us per wheel-sample (the seed's bank, 96 filters)")
     print(f"   OE  batch {1e3 * t_batch:8.2f} ms per event ({1e6 * t_batch / n:.1f} us per "
