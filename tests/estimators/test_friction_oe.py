@@ -203,8 +203,9 @@ def test_pooled_events_keep_the_abs_cycles():
     "target (issue section 5): a 200 Hz log at >= 1000x real time in batch, i.e. a pooled "
     "260-sample event (1.3 s) of one wheel in <= 0.33 ms (four wheels). Measured with the "
     "analytic Jacobian 1.7 ms per event (was 7.9 ms with forward differences, load 4.6 on 2 "
-    "shared cores); the whole pipeline on a 4.5 s production log 175x real time (RLS 551x) "
-    "(benchmarks/bench_friction.py --oe-only)."))
+    "shared cores); the whole pipeline on a 4.5 s production log 100-175x real time with the "
+    "kinematic slip alone, 44x with the production default's two slip models at load 10.5 "
+    "(RLS 378-551x) (benchmarks/bench_friction.py --oe-only)."))
 def test_batch_event_within_the_real_time_budget():
     import time
 
