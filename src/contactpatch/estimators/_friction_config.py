@@ -57,9 +57,9 @@ class OEConfig:
         Identify each wheel's brake gain from the vehicle's force balance over the log
         (estimators/_friction_gain.py, prior sd ``sig_gain``); the wheel's fit then uses that
         gain, and its posterior sd replaces ``sig_gain`` in the mu* interval (a log face only).
-        Off by default: on the production dry-asphalt log one stop narrows the gains' sd from
-        0.15 to 0.11-0.14 only, and with the torque corrected the rear wheels' lambda*
-        interval alone (too narrow, docs/friction_oe.md "Diagnostic") would decide validity.
+        Off by default: one stop narrows the gains' sd from 0.15 to 0.11-0.14 only on grip,
+        and on snow the rear gains come out 4-5 sd from the truth (a constant gain is
+        mis-specified; docs/friction_oe.md "Second pass").
     relaxed_slip : bool
         Fit the curve against the tyre's relaxed slip (friction_samples ``relaxation``, the
         believed .tir's relaxation length at the estimated load) instead of the kinematic slip.
