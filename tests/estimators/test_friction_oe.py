@@ -58,6 +58,36 @@ def test_peak_of_the_kernel_matches_a_bounded_minimisation():
     assert ok and abs(lam - 0.170) < 1e-3 and abs(mu - 1.17) < 5e-3
 
 
+@pytest.mark.parametrize("fam", [0, 1])
+def test_analytic_jacobian_matches_central_differences(fam):
+    """The residuals' analytic Jacobian (both families, every parameter) against central
+    differences of the residual function (step 1e-6 relative: truncation ~1e-12, rounding
+    ~1e-10 of terms of order 1, hence a tolerance of 1e-6 relative to the largest entry)."""
+    rng = np.random.default_rng(2)
+    sl = np.ascontiguousarray(rng.uniform(0.0, 0.3, (12, 4)))
+    wa = rng.uniform(0.0, 0.5, 12)
+    wb = rng.uniform(0.3, 1.0, 12)
+    p = (np.array([1.1, 12.0, 1.6, 0.4, 0.95, 0.003]) if fam == 0
+         else np.array([1.2, 24.0, 0.5, 0.95, 0.003, 0.0]))
+    r = np.empty(12)
+    jac = np.empty((12, k.NPAR))
+    ss = k._jacobian(fam, p, sl, wa, wb, r, jac)
+    ref_r = np.empty(12)
+    assert ss == pytest.approx(k._residuals(fam, p, sl, wa, wb, ref_r), rel=1e-14)
+    np.testing.assert_allclose(r, ref_r, rtol=0, atol=1e-14)
+    num = np.empty_like(jac)
+    for i in range(k.NPAR):
+        h = 1e-6 * (abs(p[i]) + 1e-2)
+        a, b = p.copy(), p.copy()
+        a[i] += h
+        b[i] -= h
+        ra, rb = np.empty(12), np.empty(12)
+        k._residuals(fam, a, sl, wa, wb, ra)
+        k._residuals(fam, b, sl, wa, wb, rb)
+        num[:, i] = (ra - rb) / (2 * h)
+    np.testing.assert_allclose(jac, num, rtol=0, atol=1e-6 * np.abs(num).max())
+
+
 def test_noise_free_pooled_event_recovers_the_peak_and_is_valid():
     """Noise-free samples on the fitted family, through the peak: lambda* within 0.5 %, mu*
     within 0.2 % (the prior on C, E pulls slightly), status valid."""
@@ -171,10 +201,11 @@ def test_pooled_events_keep_the_abs_cycles():
 
 @pytest.mark.xfail(strict=True, reason=(
     "target (issue section 5): a 200 Hz log at >= 1000x real time in batch, i.e. a pooled "
-    "260-sample event (1.3 s) of one wheel in <= 0.33 ms (four wheels). Measured 16 ms per "
-    "event (load 10.8 on 2 cores; 30x real time for the whole pipeline on a production log, "
-    "the seed's RLS 208x); the online step 56 us per wheel-sample against <= 20 us "
-    "(benchmarks/bench_friction.py --oe)."))
+    "260-sample event (1.3 s) of one wheel in <= 0.33 ms (four wheels). Measured with the "
+    "analytic Jacobian 1.7 ms per event (was 7.9 ms with forward differences, load 4.6 on 2 "
+    "shared cores); the whole pipeline on a 4.5 s production log 100-175x real time with the "
+    "kinematic slip alone, 44x with the production default's two slip models at load 10.5 "
+    "(RLS 378-551x) (benchmarks/bench_friction.py --oe-only)."))
 def test_batch_event_within_the_real_time_budget():
     import time
 
@@ -186,7 +217,88 @@ def test_batch_event_within_the_real_time_budget():
     assert best <= 1.3 / 1000 / 4, best
 
 
+def test_online_step_within_20_us_per_wheel_sample():
+    """Issue section 5: the streaming step from Python <= 20 us per wheel-sample (best of 5
+    over a 260-sample pooled event, refits included). Measured 9.0 us at load 4.6 on 2 shared
+    cores (the seed's RLS 7.7 us); the margin covers a doubling by the machine's load."""
+    import time
+
+    lam_star, _ = true_peak()
+    lam = abs_slip(lam_star, n=260)
+    mu = mf(lam) + 0.01 * np.random.default_rng(0).standard_normal(lam.size)
+
+    def stream():
+        est = WheelDynamicsPeakEstimator(nmax=260)
+        for a, b in zip(lam, mu, strict=True):
+            est.step(a, b, b)
+
+    stream()
+    best = min(_timed(stream, time) for _ in range(5)) / len(lam)
+    assert best <= 20e-6, best
+
+
 def _timed(fn, time):
     t0 = time.perf_counter()
     fn()
     return time.perf_counter() - t0
+
+
+def test_brake_gains_from_the_force_balance_recover_known_gains():
+    """Synthetic stop: four wheels whose brake torques cycle out of phase (ABS at 7-11 Hz),
+    true gains (0.9, 1.0, 1.1, 0.95), the force balance -m ax = sum g_i T_i/R + drag plus
+    white accelerometer noise (0.1 m/s^2) and an offset of 0.3 m/s^2: the posterior means
+    are within 3 posterior sd of the truth and the sd are well below the prior's 0.15; with
+    no braking samples the prior comes back."""
+    from types import SimpleNamespace
+
+    from contactpatch.estimators._friction_gain import brake_gains
+    from contactpatch.vehicle.params import load_vehicle
+
+    vp = load_vehicle()
+    rng = np.random.default_rng(4)
+    n = 800
+    t = np.arange(n) / 200.0
+    g_true = np.array([0.9, 1.0, 1.1, 0.95])
+    tb = np.column_stack([(1400.0 if w < 2 else 500.0)
+                          * (1.0 + 0.35 * np.sin(2 * np.pi * f * t + ph))
+                          for w, (f, ph) in enumerate(((7.0, 0.0), (8.3, 1.0), (9.7, 2.0),
+                                                       (11.0, 3.0)))])
+    fz = np.tile([5000.0, 5000.0, 2500.0, 2500.0], (n, 1))
+    v = np.full(n, 20.0)
+    force = (g_true * tb).sum(axis=1) / vp.rw + 0.5 * vp.rho_air * vp.cda * v ** 2
+    ax = -force / vp.m + 0.3 + 0.1 * rng.standard_normal(n)
+    mb = tb / (vp.rw * fz)
+    s = SimpleNamespace(t=t, mu=mb.copy(), mu_brake=mb, fz=fz, ax=ax, v=v, valid=None)
+    g, sd = brake_gains(s, vp, 0.15)
+    assert np.all(np.abs(g - g_true) <= 3 * sd), (g, sd)
+    assert np.all(sd < 0.05), sd
+    s0 = SimpleNamespace(t=t, mu=mb * 0, mu_brake=mb * 0, fz=fz, ax=ax, v=v, valid=None)
+    g0, sd0 = brake_gains(s0, vp, 0.15)
+    assert np.all(g0 == 1.0) and np.all(sd0 == 0.15)
+
+
+def test_slip_model_spread_widens_and_demotes_but_never_narrows():
+    """The second slip model's fit: an identical fit leaves the track as it is; a fit 30 %
+    away widens lambda*'s sd to at least half the disagreement, and a valid estimate whose
+    widened interval fails the rule becomes 'wide interval' (peak reached) or 'no peak'."""
+    import dataclasses
+
+    from contactpatch.estimators.friction_oe import slip_model_spread
+
+    lam_star, mu_star = true_peak()
+    lam = abs_slip(lam_star)
+    tr = identify_oe(lam, mf(lam), mf(lam), OEConfig(c0=C, e0=E, sig_gain=0.0), s_floor=1e-3)
+    assert tr.status[-1] == 2
+    same = slip_model_spread(tr, tr, lam)
+    np.testing.assert_array_equal(same.lam_star_sd, tr.lam_star_sd)
+    np.testing.assert_array_equal(same.status, tr.status)
+    far = dataclasses.replace(tr, lam_star=tr.lam_star * 1.3)
+    out = slip_model_spread(tr, far, lam)
+    v = tr.status == 2
+    assert np.all(out.lam_star_sd >= tr.lam_star_sd)
+    assert np.all(out.lam_star_sd[v] >= 0.5 * 0.3 * tr.lam_star[v] - 1e-12)
+    assert out.status[-1] == 8 and not np.any(out.status == 2), np.unique(out.status)
+    short = lam * 0.5        # the peak not reached: the lower bound, sd 1
+    out2 = slip_model_spread(tr, far, short)
+    assert out2.status[-1] == 4 and out2.lam_star_sd[-1] == 1.0
+    assert out2.lam_star[-1] == pytest.approx(short.max() + tr.offset[-1])

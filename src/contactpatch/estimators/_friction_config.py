@@ -53,6 +53,16 @@ class OEConfig:
         Fit g with that prior (True), or pin it at 1 and add ``sig_gain * mu*`` to the sd of
         mu* (False, the default: one wheel's dynamics do not separate g from the friction
         level on the bench's production logs, docs/friction_oe.md).
+    gain_balance : bool
+        Identify each wheel's brake gain from the vehicle's force balance over the log
+        (estimators/_friction_gain.py, prior sd ``sig_gain``); the wheel's fit then uses that
+        gain, and its posterior sd replaces ``sig_gain`` in the mu* interval (a log face only).
+        Off by default: one stop narrows the gains' sd from 0.15 to 0.11-0.14 only on grip,
+        and on snow the rear gains come out 4-5 sd from the truth (a constant gain is
+        mis-specified; docs/friction_oe.md "Second pass").
+    relaxed_slip : bool
+        Fit the curve against the tyre's relaxed slip (friction_samples ``relaxation``, the
+        believed .tir's relaxation length at the estimated load) instead of the kinematic slip.
     sig_offset : float [-]
         Prior sd of the slip offset delta (mean 0).
     omega_noise : float [-]
@@ -83,6 +93,8 @@ class OEConfig:
     sig_e: float = 0.5
     sig_gain: float = 0.15
     fit_gain: bool = False
+    gain_balance: bool = False
+    relaxed_slip: bool = False
     sig_offset: float = 0.01
     omega_noise: float = OE_NOISE["production"]
     w_floor: float = 0.25

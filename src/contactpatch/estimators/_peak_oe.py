@@ -152,23 +152,113 @@ def _prior_cost(p, p0, pinv):
 
 
 @kernel
-def _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work):
-    """Forward-difference Jacobian of the data residuals (m, NPAR)."""
+def _jacobian(fam, p, sl, wa, wb, r, jac):
+    """Residuals r (m,) and their analytic Jacobian jac (m, NPAR) in one pass; returns the sum
+    of squares. MF: mu = D sin(C th), th = atan(phi), phi = Bu - E (Bu - atan Bu), u = lam +
+    delta; Burckhardt: mu = c1 (1 - exp(-c2 u)) - c3 u (tests: against central differences)."""
     m = sl.shape[0]
-    for i in range(NPAR):
-        h = 1e-7 * (abs(p[i]) + 1e-2)
-        for k in range(NPAR):
-            tmp[k] = p[k]
-        tmp[i] = p[i] + h
-        _residuals(fam, tmp, sl, wa, wb, work)
-        for j in range(m):
-            jac[j, i] = (work[j] - r[j]) / h
+    h = sl.shape[1]
+    ss = 0.0
+    for j in range(m):
+        for i in range(NPAR):
+            jac[j, i] = 0.0
+        acc = 0.0
+        if fam == 0:
+            d, b, c, e, dl = p[0], p[1], p[2], p[3], p[5]
+            for q in range(h):
+                u = sl[j, q] + dl
+                bu = b * u
+                at = math.atan(bu)
+                phi = bu - e * (bu - at)
+                th = math.atan(phi)
+                sn = math.sin(c * th)
+                cs = math.cos(c * th)
+                acc += d * sn
+                dmu_dphi = d * cs * c / (1.0 + phi * phi)
+                dphi_dbu = 1.0 - e * (1.0 - 1.0 / (1.0 + bu * bu))
+                jac[j, 0] -= sn
+                jac[j, 1] -= dmu_dphi * dphi_dbu * u
+                jac[j, 2] -= d * cs * th
+                jac[j, 3] += dmu_dphi * (bu - at)
+                jac[j, 5] -= dmu_dphi * dphi_dbu * b
+            g = p[4]
+            for i in (0, 1, 2, 3, 5):
+                jac[j, i] /= h
+            jac[j, 4] = wb[j]
+        else:
+            c1, c2, c3, dl = p[0], p[1], p[2], p[4]
+            for q in range(h):
+                u = sl[j, q] + dl
+                ex = math.exp(-c2 * u)
+                acc += c1 * (1.0 - ex) - c3 * u
+                jac[j, 0] -= 1.0 - ex
+                jac[j, 1] -= c1 * u * ex
+                jac[j, 2] += u
+                jac[j, 4] -= c1 * c2 * ex - c3
+            g = p[3]
+            for i in (0, 1, 2, 4):
+                jac[j, i] /= h
+            jac[j, 3] = wb[j]
+        r[j] = wa[j] + g * wb[j] - acc / h
+        ss += r[j] * r[j]
+    return ss
 
 
 @kernel
 def _clip(fam, p):
     for i in range(NPAR):
         p[i] = min(max(p[i], LO[fam, i]), HI[fam, i])
+
+
+@kernel
+def _normal(jac, r, s2, hes, grad):
+    """hes = J^T J/s2, grad = J^T r/s2 (NPAR, NPAR) and (NPAR,), by loops: a 6 x 6 product
+    is cheaper in place than through BLAS."""
+    m = jac.shape[0]
+    for a in range(NPAR):
+        grad[a] = 0.0
+        for b in range(NPAR):
+            hes[a, b] = 0.0
+    for j in range(m):
+        for a in range(NPAR):
+            ja = jac[j, a]
+            grad[a] += ja * r[j]
+            for b in range(a, NPAR):
+                hes[a, b] += ja * jac[j, b]
+    for a in range(NPAR):
+        grad[a] /= s2
+        for b in range(a, NPAR):
+            hes[a, b] /= s2
+            hes[b, a] = hes[a, b]
+
+
+@kernel
+def _chol_solve(a, b, x, lw):
+    """Solve a x = b for a symmetric positive-definite (NPAR, NPAR) by Cholesky (lw: work
+    (NPAR, NPAR)); returns False if a is not positive definite."""
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            acc = a[i, j]
+            for k in range(j):
+                acc -= lw[i, k] * lw[j, k]
+            if i == j:
+                if acc <= 0.0:
+                    return False
+                lw[i, i] = math.sqrt(acc)
+            else:
+                lw[i, j] = acc / lw[j, j]
+    for i in range(n):
+        acc = b[i]
+        for k in range(i):
+            acc -= lw[i, k] * x[k]
+        x[i] = acc / lw[i, i]
+    for i in range(n - 1, -1, -1):
+        acc = x[i]
+        for k in range(i + 1, n):
+            acc -= lw[k, i] * x[k]
+        x[i] = acc / lw[i, i]
+    return True
 
 
 @kernel
@@ -181,25 +271,33 @@ def _lm(fam, p, cfg, s2, sl, wa, wb, iters):
     r = np.empty(m)
     work = np.empty(m)
     jac = np.empty((m, NPAR))
-    tmp = np.empty(NPAR)
     trial = np.empty(NPAR)
+    hes = np.empty((NPAR, NPAR))
+    a = np.empty((NPAR, NPAR))
+    lw = np.zeros((NPAR, NPAR))
+    grad = np.empty(NPAR)
+    ngrad = np.empty(NPAR)
+    step = np.empty(NPAR)
     _clip(fam, p)
     cost = _residuals(fam, p, sl, wa, wb, r) / s2 + _prior_cost(p, p0, pinv)
     damp = 1e-3
     rel = 1.0
     for _ in range(iters):
-        _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work)
-        hes = jac.T @ jac / s2
-        grad = jac.T @ r / s2
+        _jacobian(fam, p, sl, wa, wb, r, jac)
+        _normal(jac, r, s2, hes, grad)
         for i in range(NPAR):
             hes[i, i] += pinv[i]
             grad[i] += pinv[i] * (p[i] - p0[i])
+            ngrad[i] = -grad[i]
         improved = False
         for _try in range(8):
-            a = hes.copy()
             for i in range(NPAR):
+                for j in range(NPAR):
+                    a[i, j] = hes[i, j]
                 a[i, i] += damp * (hes[i, i] + 1e-12)
-            step = np.linalg.solve(a, -grad)
+            if not _chol_solve(a, ngrad, step, lw):
+                damp *= 10.0
+                continue
             for i in range(NPAR):
                 trial[i] = p[i] + step[i]
             _clip(fam, trial)
@@ -286,15 +384,24 @@ def _peak_cov(fam, p, cfg, s2, tau, sl, wa, wb, cov_out):
     pinv = np.empty(NPAR)
     _prior(fam, cfg, p0, pinv)
     r = np.empty(m)
-    work = np.empty(m)
     jac = np.empty((m, NPAR))
-    tmp = np.empty(NPAR)
-    _residuals(fam, p, sl, wa, wb, r)
-    _jacobian(fam, p, sl, wa, wb, r, jac, tmp, work)
-    hes = jac.T @ jac / (tau * s2)
+    _jacobian(fam, p, sl, wa, wb, r, jac)
+    hes = np.empty((NPAR, NPAR))
+    grad = np.empty(NPAR)
+    _normal(jac, r, tau * s2, hes, grad)
     for i in range(NPAR):
         hes[i, i] += pinv[i] + 1e-12
-    cov_out[:, :] = np.linalg.inv(hes)
+    lw = np.zeros((NPAR, NPAR))
+    e = np.zeros(NPAR)
+    col = np.empty(NPAR)
+    for i in range(NPAR):
+        e[i] = 1.0
+        if not _chol_solve(hes, e, col, lw):
+            cov_out[:, :] = np.linalg.inv(hes)
+            return
+        for k in range(NPAR):
+            cov_out[k, i] = col[k]
+        e[i] = 0.0
 
 
 @kernel

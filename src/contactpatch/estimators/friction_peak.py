@@ -438,14 +438,19 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
         raise InputError(f"speed must have one value per row ({len(t)}), got {speed.shape}",
                          channel="speed")
     oe = config.method == "oe"
-    # kinematic slip: it lines up with the friction samples (the same filter's delay); the
-    # relaxed slip lags them by sigma/v (docs/friction_oe.md, "Alignment")
-    scfg = dataclasses.replace(config.samples, pool=True, relaxation=False) if oe \
-        else config.samples
+    # kinematic slip by default; on production logs the relaxed slip, widened by the kinematic
+    # fit's disagreement (docs/friction_oe.md, "Slip")
+    scfg = dataclasses.replace(config.samples, pool=True,
+                               relaxation=config.oe.relaxed_slip) if oe else config.samples
     s = compute_samples(t, omega, brake, drive, speed, ax, ay, yaw, vehicle,
                         radius=radius, config=scfg)
     if oe:
-        return _identify_log_oe(s, vehicle, config, len(df), state)
+        alt = None
+        if config.oe.relaxed_slip:     # the kinematic slip's fit widens lambda* (spread)
+            alt = compute_samples(t, omega, brake, drive, speed, ax, ay, yaw, vehicle,
+                                  radius=radius,
+                                  config=dataclasses.replace(scfg, relaxation=False)).lam
+        return _identify_log_oe(s, vehicle, config, len(df), state, alt)
     results = []
     for ev in s.events:
         lam = s.lam[ev.start:ev.stop, ev.wheel]
@@ -461,24 +466,41 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
 
 
 def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: FrictionPeakConfig,
-                     n_rows: int, state) -> FrictionPeakResult:
-    """The wheel-dynamics fit on every pooled event of one log (method "oe")."""
-    from contactpatch.estimators.friction_oe import identify_oe, noise_floor, shape_prior
+                     n_rows: int, state, lam_alt=None) -> FrictionPeakResult:
+    """The wheel-dynamics fit on every pooled event of one log (method "oe"); ``lam_alt``: the
+    other slip model's samples, whose fit widens lambda* (friction_oe.slip_model_spread)."""
+    from contactpatch.estimators.friction_oe import (
+        identify_oe,
+        noise_floor,
+        shape_prior,
+        slip_model_spread,
+    )
     from contactpatch.vehicle.loads import wheel_loads
 
     fz0 = wheel_loads(vehicle, np.zeros(1), np.zeros(1))[0]
     dt = 1.0 / config.samples.rate_hz
+    gain, gain_sd = np.ones(4), np.full(4, config.oe.sig_gain)
+    if config.oe.gain_balance and not config.oe.fit_gain:
+        from contactpatch.estimators._friction_gain import brake_gains
+
+        gain, gain_sd = brake_gains(s, vehicle, config.oe.sig_gain, config.samples.brake_on,
+                                    config.samples.v_min)
     results = []
     for ev in s.events:
         sl = slice(ev.start, ev.stop)
-        lam, mu = s.lam[sl, ev.wheel], s.mu[sl, ev.wheel]
-        c0, e0 = shape_prior(vehicle, float(np.mean(s.fz[sl, ev.wheel])))
-        oe = dataclasses.replace(config.oe, c0=c0, e0=e0)
+        w = ev.wheel
+        mb = gain[w] * s.mu_brake[sl, w]
+        lam, mu = s.lam[sl, w], s.mu[sl, w] + (gain[w] - 1.0) * s.mu_brake[sl, w]
+        c0, e0 = shape_prior(vehicle, float(np.mean(s.fz[sl, w])))
+        oe = dataclasses.replace(config.oe, c0=c0, e0=e0, sig_gain=float(gain_sd[w]))
         hit = np.nonzero(lam >= config.abs_threshold)[0]
         abs_sample = int(hit[0]) + 1 if len(hit) else 0
         floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
-        track = identify_oe(lam, mu, s.mu_brake[sl, ev.wheel], oe, floor,
-                            nmax=config.samples.pool_samples)
+        track = identify_oe(lam, mu, mb, oe, floor, nmax=config.samples.pool_samples)
+        if lam_alt is not None:
+            alt = identify_oe(lam_alt[sl, w], mu, mb, oe, floor,
+                              nmax=config.samples.pool_samples)
+            track = slip_model_spread(track, alt, lam, oe)
         if ev.n < config.oe.n_min:
             # the seed's contract for an event too short to estimate: no estimate (flag 0),
             # the hold unchanged
@@ -544,7 +566,8 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
     FrictionPeakConfig
         The default settings with ``samples.torque_lowpass_hz`` set from ``meta``; on a
         production-profile log (``meta['noise']``) the ESC's compensations of ax, ay, yaw rate
-        are on (``compensate_attitude``, ``learn_offsets``; docs/sensors.md).
+        are on (``compensate_attitude``, ``learn_offsets``; docs/sensors.md), and the OE fit
+        runs against the relaxed slip (``relaxed_slip``).
     """
     from contactpatch.estimators._conditioning import production_log
 
@@ -552,8 +575,10 @@ def config_for_log(meta: dict | None) -> FrictionPeakConfig:
     profile = "production" if prod else str((meta or {}).get("noise", "none"))
     # the brake torque of a production log is modelled (pressure x believed gain, +-15 %
     # pad friction); the bench's none/paper logs carry the plant's torque
+    # production: the fit against the relaxed slip with the kinematic fit's spread; the gains
+    # from the force balance stay off (biased by 4-5 sd on snow; docs/friction_oe.md)
     oe = OEConfig(omega_noise=OE_NOISE.get(profile, OE_NOISE["production"]),
-                  sig_gain=0.15 if prod else 0.02)
+                  sig_gain=0.15 if prod else 0.02, relaxed_slip=prod)
     return FrictionPeakConfig(
         method="oe",
         samples=FrictionSampleConfig(torque_lowpass_hz=sensor_lowpass_hz(meta),
