@@ -15,7 +15,8 @@ import pandas as pd
 
 from contactpatch.errors import InputError
 from contactpatch.estimators.friction_peak import config_for_log, estimate_friction_peak
-from contactpatch.estimators.speed import SpeedConfig, estimate_speed
+from contactpatch.estimators.speed import config_for_log as speed_config_for_log
+from contactpatch.estimators.speed import estimate_speed
 from contactpatch.runner import compensations_on
 
 if TYPE_CHECKING:
@@ -58,8 +59,9 @@ def speed_for_friction(df: pd.DataFrame, meta: dict, options: EstimateOptions) -
     prev = getattr(options, "previous", None)
     if prev is not None and "est_vx" in prev:
         return np.asarray(prev["est_vx"], dtype=float)
-    return estimate_speed(df, options.vehicle,
-                          SpeedConfig(compensate_attitude=compensations_on(meta, options))).vx
+    # the speed estimator's tuning for the log's sensors (production: its ABS mode)
+    return estimate_speed(df, options.vehicle, speed_config_for_log(
+        meta, options.vehicle, compensations_on(meta, options))).vx
 
 
 def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:

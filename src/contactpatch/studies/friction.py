@@ -57,7 +57,7 @@ def speed_sources(df: pd.DataFrame, meta: dict, vehicle: VehicleParams) -> dict[
     df : pandas.DataFrame
         Log or estimate table.
     meta : dict
-        Its metadata (not read; kept for a uniform signature).
+        Its metadata (its sensor chain picks the speed estimator's tuning, ``config_for_log``).
     vehicle : VehicleParams
         The vehicle the speed estimator believes, when ``est_vx`` must be computed.
 
@@ -75,9 +75,10 @@ def speed_sources(df: pd.DataFrame, meta: dict, vehicle: VehicleParams) -> dict[
     if "est_vx" in df:
         out["estimated"] = df["est_vx"].to_numpy(float)
     else:
+        from contactpatch.estimators.speed import config_for_log as speed_config
         from contactpatch.estimators.speed import estimate_speed
 
-        out["estimated"] = estimate_speed(df, vehicle).vx
+        out["estimated"] = estimate_speed(df, vehicle, speed_config(meta, vehicle)).vx
     return out
 
 
