@@ -40,6 +40,13 @@ PARAM_SD_IDENTIFIED = {"m": 0.02, "iz": 0.03, "lf": 0.02}
 """Relative sds [-] of identified parameters: the identification's acceptance bounds
 (``IdentificationConfig.max_sd``, ``max_sd_iz``; Lf's bound is 2 % of the wheelbase, used here
 as 2 % of Lf, conservative since Lf < L)."""
+ALARM_SENSOR_SD = {"bench": (0.0, 0.0, 0.0), "production": (0.11, 0.03, 0.01)}
+"""Consistency test: 1-sigma relative errors (brake-torque gain per wheel, drive-torque gain
+per wheel, accelerometer scale) by sensor profile, independent between wheels. Production
+(docs/sensors.md): pad friction +-15 % (uniform: 8.7 %), pressure model +-10 % (5.8 %), pad
+drift 3 %, root-sum-square 11 %; drive torque +-5 % (2.9 %); IMU scale +-1 % with
+misalignment (1 %)."""
+
 _RLS_MODE = {"vef": "vef", "fixed": "fixed", "ls": "vef", "vef-freeze": "vef-freeze",
              "kf": "vef"}
 _METHOD_ID = {"ls": _k.METHOD_LS, "kf": _k.METHOD_KF}
@@ -130,6 +137,10 @@ class ForceConfig:
         Time constant of the NIS window.
     kf_noise : {"none", "paper", "production"}
         Method kf: the sensor profile whose row noises it assumes (:data:`KF_ROW_SD`).
+    alarm_sensors : {"bench", "production"}
+        Consistency test: the structured sensor errors its variance allows for
+        (:data:`ALARM_SENSOR_SD`: none on a bench log; per-wheel brake and drive gains and the
+        accelerometer scale of the production profile).
 
     Raises
     ------
@@ -161,8 +172,12 @@ class ForceConfig:
     alarm_threshold: float = 4.0
     alarm_window: float = 0.2
     kf_noise: str = "paper"
+    alarm_sensors: str = "bench"
 
     def __post_init__(self):
+        if self.alarm_sensors not in ALARM_SENSOR_SD:
+            raise InputError(f"alarm sensors '{self.alarm_sensors}'; choose "
+                             f"{', '.join(ALARM_SENSOR_SD)}", channel="alarm_sensors")
         if self.method not in _METHODS:
             raise InputError(f"force estimator method '{self.method}'; choose "
                              f"{', '.join(_METHODS)}", channel="method")
@@ -209,6 +224,8 @@ def _alarm_vector(config: ForceConfig, dt: float) -> np.ndarray:
     v[_t.ALARM.TOL] = config.alarm_tol
     v[_t.ALARM.AX_GATE] = ALARM_AX_GATE
     v[_t.ALARM.THRESHOLD] = config.alarm_threshold
+    v[_t.ALARM.SD_BRAKE], v[_t.ALARM.SD_DRIVE], v[_t.ALARM.SD_ACC] = (
+        ALARM_SENSOR_SD[config.alarm_sensors])
     return v
 
 

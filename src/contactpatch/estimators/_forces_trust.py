@@ -43,15 +43,19 @@ as |PKY1|), and 1.0 when the split uses the tyre on both axles, 2.0 on the front
 (the rear by the loads), 0.0 never."""
 
 ALARM = layout("ALARM", ("alpha_z", 1), ("alpha_w", 1), ("tau_slow", 1), ("floor", 1),
-               ("tol", 1), ("ax_gate", 1), ("threshold", 1), module=__name__)
+               ("tol", 1), ("ax_gate", 1), ("threshold", 1), ("sd_brake", 1), ("sd_drive", 1),
+               ("sd_acc", 1), module=__name__)
 """Consistency test: EWMA weights of the residual low-pass and of the window, the offset's
 time constant [s], the noise floor [N], the relative tolerance [-], |a_x| below which the
-offset learns [m/s^2], the windowed-NIS threshold [-]."""
+offset learns [m/s^2], the windowed-NIS threshold [-], and the sensor profile's structured
+errors: per-wheel brake-torque gain sd, drive-torque gain sd, accelerometer scale sd [-]
+(independent between wheels; docs/forces.md)."""
 
 TRUST = layout("TRUST", ("z_lp", 1), ("f_lp", 1), ("z_slow", 1), ("n_slow", 1), ("nis", 1),
-               ("alpha", 2), ("t", 1), module=__name__)
+               ("alpha", 2), ("t", 1), ("v_lp", 1), module=__name__)
 """Carried state: low-passed z [N] and sum|Fx| [N], the learnt offset [N] and its sample count,
-windowed NIS [-], the last slip angle per axle [rad], the samples seen."""
+windowed NIS [-], the last slip angle per axle [rad], the samples seen, the low-passed
+variance of the profile's structured errors [N^2]."""
 
 SPLIT_ITER = 1
 """Newton iterations per axle and sample (warm-started from the last sample's slip angle: one
@@ -120,8 +124,9 @@ def param_sd2(w, a, y, work, veh_m, iz, lf, jw, rw, pf, scale, psd, sd2, n):
 
 
 @kernel
-def parity(w, y, veh_m, lf, lr, iz, jw, rw, st, alarm, ok):
-    """One sample of the consistency test; returns (nis [-], consistent)."""
+def parity(w, y, veh_m, lf, lr, iz, jw, rw, st, alarm, ok, work):
+    """One sample of the consistency test; returns (nis [-], consistent). work as in
+    :func:`param_sd2` ([8:12] brake torques with the sign of omega, [12:16] drive torques)."""
     s = w[0, 4] * (-veh_m)
     c = w[1, 4] * veh_m
     big_l = lf + lr
@@ -139,12 +144,18 @@ def parity(w, y, veh_m, lf, lr, iz, jw, rw, st, alarm, ok):
     if not (ok and math.isfinite(z)):
         return st[TRUST.NIS], st[TRUST.NIS] <= alarm[ALARM.THRESHOLD]
     st[TRUST.T] += 1.0
+    v_sens = (alarm[ALARM.SD_ACC] * veh_m * y[0]) ** 2
+    for i in range(4):
+        v_sens += ((alarm[ALARM.SD_BRAKE] * work[8 + i]) ** 2
+                   + (alarm[ALARM.SD_DRIVE] * work[12 + i]) ** 2) / (rw * rw)
     if st[TRUST.T] == 1.0:
         st[TRUST.Z_LP] = z
         st[TRUST.F_LP] = fx_sum
+        st[TRUST.V_LP] = v_sens
     az = alarm[ALARM.ALPHA_Z]
     st[TRUST.Z_LP] += az * (z - st[TRUST.Z_LP])
     st[TRUST.F_LP] += az * (fx_sum - st[TRUST.F_LP])
+    st[TRUST.V_LP] += az * (v_sens - st[TRUST.V_LP])
     if abs(y[0]) < alarm[ALARM.AX_GATE]:
         # the offset: a running mean at first, then an EWMA of time constant tau_slow
         st[TRUST.N_SLOW] += 1.0
@@ -152,7 +163,7 @@ def parity(w, y, veh_m, lf, lr, iz, jw, rw, st, alarm, ok):
         st[TRUST.Z_SLOW] += a_slow * (st[TRUST.Z_LP] - st[TRUST.Z_SLOW])
     nu = st[TRUST.Z_LP] - st[TRUST.Z_SLOW]
     tol = alarm[ALARM.TOL] * st[TRUST.F_LP]
-    big_s = alarm[ALARM.FLOOR] ** 2 + tol * tol
+    big_s = alarm[ALARM.FLOOR] ** 2 + tol * tol + st[TRUST.V_LP]
     st[TRUST.NIS] += alarm[ALARM.ALPHA_W] * (nu * nu / big_s - st[TRUST.NIS])
     return st[TRUST.NIS], st[TRUST.NIS] <= alarm[ALARM.THRESHOLD]
 

@@ -76,7 +76,8 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
     kf_noise = noise if noise in KF_ROW_SD else ("production" if prod else "paper")
     config = dataclasses.replace(DEFAULT_CONFIG, method=options.force_method, param_sd=param_sd,
                                  compensate_attitude=prod, learn_offsets=prod,
-                                 kf_noise=kf_noise)
+                                 kf_noise=kf_noise,
+                                 alarm_sensors="production" if prod else "bench")
     est = estimate_forces(df, options.vehicle, config, switch=switch)
     frame = est.to_frame(index=df.index)
     if ident is not None:
