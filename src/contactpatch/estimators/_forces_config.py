@@ -40,12 +40,14 @@ PARAM_SD_IDENTIFIED = {"m": 0.02, "iz": 0.03, "lf": 0.02}
 """Relative sds [-] of identified parameters: the identification's acceptance bounds
 (``IdentificationConfig.max_sd``, ``max_sd_iz``; Lf's bound is 2 % of the wheelbase, used here
 as 2 % of Lf, conservative since Lf < L)."""
-ALARM_SENSOR_SD = {"bench": (0.0, 0.0, 0.0), "production": (0.11, 0.03, 0.01)}
+ALARM_SENSOR_SD = {"bench": (0.0, 0.0, 0.0, 0.0), "production": (0.0, 0.03, 0.01, 0.017)}
 """Consistency test: 1-sigma relative errors (brake-torque gain per wheel, drive-torque gain
-per wheel, accelerometer scale) by sensor profile, independent between wheels. Production
-(docs/sensors.md): pad friction +-15 % (uniform: 8.7 %), pressure model +-10 % (5.8 %), pad
-drift 3 %, root-sum-square 11 %; drive torque +-5 % (2.9 %); IMU scale +-1 % with
-misalignment (1 %)."""
+per wheel, accelerometer scale; the a_y seen in a_x [rad]) by sensor profile, independent
+between wheels. Production (docs/sensors.md): drive torque +-5 % (uniform: 2.9 %); IMU scale
++-1 % with misalignment (1 %); cross-axis and mounting 1 deg (0.017 rad) of a_y in a_x. The
+brake gain is the fault the test detects, so it gets none: the pads' +-15 % (8.7 %) with the
+pressure model's +-10 % would be 11 %, which delays the detection of a 20 % brake-gain error
+from 1.2-1.3 s to 2.6-3.4 s with no false alarm removed (docs/forces.md)."""
 
 _RLS_MODE = {"vef": "vef", "fixed": "fixed", "ls": "vef", "vef-freeze": "vef-freeze",
              "kf": "vef"}
@@ -224,8 +226,8 @@ def _alarm_vector(config: ForceConfig, dt: float) -> np.ndarray:
     v[_t.ALARM.TOL] = config.alarm_tol
     v[_t.ALARM.AX_GATE] = ALARM_AX_GATE
     v[_t.ALARM.THRESHOLD] = config.alarm_threshold
-    v[_t.ALARM.SD_BRAKE], v[_t.ALARM.SD_DRIVE], v[_t.ALARM.SD_ACC] = (
-        ALARM_SENSOR_SD[config.alarm_sensors])
+    (v[_t.ALARM.SD_BRAKE], v[_t.ALARM.SD_DRIVE], v[_t.ALARM.SD_ACC],
+     v[_t.ALARM.SD_CROSS]) = ALARM_SENSOR_SD[config.alarm_sensors]
     return v
 
 

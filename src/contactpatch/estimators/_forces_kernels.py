@@ -380,7 +380,7 @@ def _forces_loop(raw, cfg, state, out, n, method, n_dense, refill_on_change):
                      fy_share, work, n)
         nis, consistent = parity(w, y, veh[VEH.M], veh[VEH.LF], veh[VEH.LR], veh[VEH.IZ],
                                  veh[VEH.JW], veh[VEH.RW], st, alarm, ok and n < A.FRES + 1,
-                                 work)
+                                 work, cst[CST.AX_OFF])
         _write_row(out, k, a, sd, sdn, fz, lam, ok, n, fy_share, nis, consistent)
 
 

@@ -44,12 +44,12 @@ as |PKY1|), and 1.0 when the split uses the tyre on both axles, 2.0 on the front
 
 ALARM = layout("ALARM", ("alpha_z", 1), ("alpha_w", 1), ("tau_slow", 1), ("floor", 1),
                ("tol", 1), ("ax_gate", 1), ("threshold", 1), ("sd_brake", 1), ("sd_drive", 1),
-               ("sd_acc", 1), module=__name__)
+               ("sd_acc", 1), ("sd_cross", 1), module=__name__)
 """Consistency test: EWMA weights of the residual low-pass and of the window, the offset's
 time constant [s], the noise floor [N], the relative tolerance [-], |a_x| below which the
 offset learns [m/s^2], the windowed-NIS threshold [-], and the sensor profile's structured
 errors: per-wheel brake-torque gain sd, drive-torque gain sd, accelerometer scale sd [-]
-(independent between wheels; docs/forces.md)."""
+(independent between wheels) and the a_y-into-a_x cross-axis sd [rad] (docs/forces.md)."""
 
 TRUST = layout("TRUST", ("z_lp", 1), ("f_lp", 1), ("z_slow", 1), ("n_slow", 1), ("nis", 1),
                ("alpha", 2), ("t", 1), ("v_lp", 1), module=__name__)
@@ -124,9 +124,11 @@ def param_sd2(w, a, y, work, veh_m, iz, lf, jw, rw, pf, scale, psd, sd2, n):
 
 
 @kernel
-def parity(w, y, veh_m, lf, lr, iz, jw, rw, st, alarm, ok, work):
+def parity(w, y, veh_m, lf, lr, iz, jw, rw, st, alarm, ok, work, ax_off):
     """One sample of the consistency test; returns (nis [-], consistent). work as in
-    :func:`param_sd2` ([8:12] brake torques with the sign of omega, [12:16] drive torques)."""
+    :func:`param_sd2` ([8:12] brake torques with the sign of omega, [12:16] drive torques);
+    ax_off [m/s^2] the a_x offset the compensation took off, added back: the test learns the
+    raw accelerometer's offset itself (two learners in series made a ramp the test saw)."""
     s = w[0, 4] * (-veh_m)
     c = w[1, 4] * veh_m
     big_l = lf + lr
@@ -140,11 +142,13 @@ def parity(w, y, veh_m, lf, lr, iz, jw, rw, st, alarm, ok, work):
         q0 -= w[0, i] * fx
         q1 -= w[1, i] * fx
         q2 -= w[2, i] * fx
+    q0 += ax_off
     z = (veh_m / big_l) * (c * big_l * q0 + s * lr * q1 + s * (iz / veh_m) * q2)
     if not (ok and math.isfinite(z)):
         return st[TRUST.NIS], st[TRUST.NIS] <= alarm[ALARM.THRESHOLD]
     st[TRUST.T] += 1.0
-    v_sens = (alarm[ALARM.SD_ACC] * veh_m * y[0]) ** 2
+    v_sens = ((alarm[ALARM.SD_ACC] * veh_m * y[0]) ** 2
+              + (alarm[ALARM.SD_CROSS] * veh_m * y[1]) ** 2)
     for i in range(4):
         v_sens += ((alarm[ALARM.SD_BRAKE] * work[8 + i]) ** 2
                    + (alarm[ALARM.SD_DRIVE] * work[12 + i]) ** 2) / (rw * rw)
