@@ -129,20 +129,52 @@ def test_consistency_alarm_fires_within_1s_on_20_percent_brake_gain_error(bench_
         assert _first_alarm_after(df, est, onset) <= 1.0, (name, noise, float(est.nis.max()))
 
 
-@pytest.mark.xfail(strict=True, reason="production sensors: the alarm fires on 19 % (4-36 % "
-                   "per run) of the clean samples of S1-S3 and their preamble runs (measured; "
-                   "with a floor "
-                   "300 N, tol 3 %, threshold 6 it is 1.3 %, but then a 20 % mass error is "
-                   "missed); target < 1 %")
-def test_consistency_alarm_false_alarms_below_1_percent_with_production_sensors(bench_run,
-                                                                                 car):
-    cfg = ForceConfig(compensate_attitude=True, learn_offsets=True)
-    shares = []
+PRODUCTION = ForceConfig(compensate_attitude=True, learn_offsets=True,
+                         alarm_sensors="production")
+"""What ``contactpatch estimate`` uses on a production-profile log."""
+
+
+def _production_runs(bench_run):
     for name in MANOEUVRES:
         for kw in ({}, {"preamble": "identification", "seed": 1}):
-            df = _run(bench_run, name, "production", **kw)
-            shares.append(float((~estimate_forces(df, car, cfg).consistent).mean()))
-    assert np.mean(shares) < 0.01, shares
+            yield name, kw, _run(bench_run, name, "production", **kw)
+
+
+@pytest.mark.slow
+def test_consistency_alarm_false_alarms_below_1_percent_with_production_sensors(bench_run,
+                                                                                 car):
+    """Production sensors, correct parameters, S1-S3 and their preamble runs: false alarms on
+    < 1 % of the samples (measured 0 % on each run; it was 19 % mean, 4-36 % per run, while the
+    test took the compensation's learnt a_x offset, whose convergence at the first free rolling
+    is a ramp). A 20 % mass error still fires within 1 s of |a_x| > 1 m/s^2 (measured
+    0.28-0.29 s)."""
+    shares = []
+    for name, kw, df in _production_runs(bench_run):
+        shares.append(float((~estimate_forces(df, car, PRODUCTION).consistent).mean()))
+        if kw:
+            t = df["t"].to_numpy()
+            onset = t[np.argmax(np.abs(df["ax"].to_numpy()) > 1.0)]
+            est = estimate_forces(df, car.perturbed(m=1.2), PRODUCTION)
+            assert _first_alarm_after(df, est, onset) <= 1.0, (name, float(est.nis.max()))
+    assert np.mean(shares) < 0.01 and max(shares) < 0.01, shares
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="production sensors: a 20 % brake-gain error fires "
+                   "1.24 s (brake lane change) and 1.32 s (mu-split) after brake onset "
+                   "(measured; the pads differ by +-15 % per wheel); target <= 1 s")
+def test_consistency_alarm_fires_within_1s_on_brake_gain_error_with_production_sensors(
+        bench_run, car):
+    for name, kw, df in _production_runs(bench_run):
+        if not kw or name == "step-steer":
+            continue
+        moved = df.copy()
+        for w in WHEELS:
+            moved[f"brake_torque_{w}"] = df[f"brake_torque_{w}"] * 1.2
+        t = df["t"].to_numpy()
+        onset = t[np.argmax(df["brake_torque_fl"].to_numpy() > 100.0)]
+        est = estimate_forces(moved, car, PRODUCTION)
+        assert _first_alarm_after(df, est, onset) <= 1.0, (name, float(est.nis.max()))
 
 
 def _wheel_fy_emax(df, est):
