@@ -183,3 +183,23 @@ def test_smart_tyre_per_revolution_tables_are_not_scored_as_forces():
     df = pd.DataFrame({"t": np.arange(10.0), "est_fx_fl": np.ones(10), "true_fx_fl": np.ones(10)})
     assert evaluate(df, {"smart_tyre": {"per_revolution": True}}) == []
     assert evaluate(df, {}) != []
+
+
+def test_coverage_column_counts_the_samples_inside_two_sd(table):
+    """``in 2 sd %``: est_fx_fr is 100 N off after 0.5 s, so with sd 60 N (2 sd = 120 N) it is
+    inside everywhere, with sd 40 N (80 N) inside only up to 0.5 s; the kind's "worst" row
+    pools its channels; a table without sd columns has no coverage."""
+    df = table.copy()
+    for w in WHEELS:
+        df[f"est_fx_{w}_sd"] = 60.0
+    df["est_fx_fr_sd"] = 40.0
+    data = evaluate(df, {})[0].data.set_index(["force", "channel"])
+    keep = df["t"] >= 0.2
+    frac_in = ((df["t"] <= 0.5) & keep).sum() / keep.sum()
+    fx = data.xs("fx_fr", level="channel")["in 2 sd %"].iloc[0]
+    assert fx == pytest.approx(100 * frac_in)
+    assert data.xs("fx_fl", level="channel")["in 2 sd %"].iloc[0] == pytest.approx(100.0)
+    worst = data.xs("worst", level="channel")["in 2 sd %"].dropna()
+    assert len(worst) == 1 and worst.iloc[0] == pytest.approx(100 * (3 + frac_in) / 4)
+    assert np.isnan(data.xs("fy_front", level="channel")["in 2 sd %"].iloc[0])
+    assert evaluate(table, {})[0].data.columns.tolist().count("in 2 sd %") == 0

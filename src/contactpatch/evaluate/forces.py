@@ -170,6 +170,32 @@ def _row(force: str, channel: str, score: dict, published: float, base: dict,
     return row
 
 
+def _add_coverage(df: pd.DataFrame, m: dict, rows: list[dict]) -> None:
+    """``in 2 sd %`` on every row whose channel has an ``_sd`` column: per channel its share
+    of samples with |F^ - F| <= 2 sd, on the kind's "worst" row the share over all its channels
+    (:func:`force_coverage`); no column when the table has no sd."""
+    kinds = force_coverage(df)
+    if not kinds:
+        return
+    t = df["t"].to_numpy(dtype=float)
+    keep = t >= t[0] + SETTLE_S
+    channels = dict(zip(m["channels"], rows, strict=False))
+    for kind in KINDS:
+        for est, trs in _present(df, kind):
+            if est in channels and f"{est}_sd" in df:
+                truth = sum(df[c].to_numpy(dtype=float) for c in trs)[keep]
+                err = np.abs(df[est].to_numpy(dtype=float)[keep] - truth)
+                inside = err <= 2.0 * df[f"{est}_sd"].to_numpy(dtype=float)[keep]
+                channels[est]["in 2 sd %"] = float(100.0 * np.mean(inside)) if err.size \
+                    else float("nan")
+    for row in rows[len(m["channels"]):]:
+        kind = next((k for k in KINDS if LABELS[k] == row["force"]), None)
+        if kind in kinds:
+            row["in 2 sd %"] = 100.0 * kinds[kind]["share"]
+    for row in rows:
+        row.setdefault("in 2 sd %", float("nan"))
+
+
 def evaluate(df: pd.DataFrame, meta: dict,
              baselines: tuple[dict, str] | None = None) -> list[MetricTable]:
     """The force table of an estimate table.
@@ -200,6 +226,7 @@ def evaluate(df: pd.DataFrame, meta: dict,
             for est, v in m["channels"].items()]
     rows += [_row(LABELS[kind], "worst", v, PUBLISHED.get(kind, float("nan")), base, "kinds",
                   kind) for kind, v in m["kinds"].items()]
+    _add_coverage(df, m, rows)
     manoeuvre = meta.get("manoeuvre", "") if isinstance(meta, dict) else ""
     if isinstance(manoeuvre, dict):
         manoeuvre = manoeuvre.get("name", "")
