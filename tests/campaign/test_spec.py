@@ -20,11 +20,12 @@ m = {uniform = [-10, 10]}
 
 def test_builtin_campaigns_parse_with_their_sizes():
     names = builtin_names()
-    assert names == ["drive-cycle-ident", "faults", "kh2012-robustness", "smart-tyre",
-                     "st-friction"], names
+    assert names == ["drive-cycle-ident", "faults", "kh2012-production", "kh2012-robustness",
+                     "smart-tyre", "st-friction"], names
     sizes = {n: case_count(load_spec(n)) for n in names}
     assert sizes["kh2012-robustness"] >= 300, sizes   # the N >= 300
-    assert sizes == {"drive-cycle-ident": 80, "faults": 1220, "kh2012-robustness": 900,
+    assert sizes == {"drive-cycle-ident": 80, "faults": 1220, "kh2012-production": 300,
+                     "kh2012-robustness": 900,
                      "smart-tyre": 120, "st-friction": 24}, sizes
     kh = load_spec("kh2012-robustness")
     assert set(kh.varied) == {"manoeuvre", "noise", "identify_params", "m", "iz", "lf", "seed"}
@@ -137,7 +138,7 @@ def test_the_examples_parse():
 
     folder = Path(__file__).parents[2] / "examples" / "campaigns"
     specs = {p.stem: load_spec(p) for p in sorted(folder.glob("*.toml"))}
-    assert set(specs) == {"quick-forces", "roads-and-cars", "smart-tyre-pressure"}, specs
+    assert set(specs) == {"quick-forces", "roads-and-cars", "smart-tyre-pressure", "speed-abs"}, specs
     assert case_count(specs["quick-forces"]) == 40
     assert case_count(specs["roads-and-cars"]) == 12
     pressures = specs["smart-tyre-pressure"].factor("pressure_bar").values
