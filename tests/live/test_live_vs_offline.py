@@ -8,6 +8,18 @@ range the offline estimate takes over [t - 25 ms, t] (the longest cycle plus one
 widened by 2 % of the channel's largest value for what the hold does to the filters (measured
 worst 1.6 %, on est_fx_rl). Compared from 1 s on (the estimators' start differs: live starts on
 the first frames, with the not-yet-received messages missing).
+
+The slips have a tighter, derived bound. Live reports a wheel's slip at the step that first
+used its newest frame (held until the next: engine ``_slip_at_frames``); on this log the
+wheel-speed, yaw-rate and steering frames share their instants, on the task grid, so at that
+step s both paths have the same omega, yaw rate and steer, and kappa = omega R c_s / v_w - 1
+(v_w = (v - r y) / cos(steer), the wheel centre's speed) differs only through v_hat and the radius scale c_s:
+``kappa_live(s) - kappa_off(s) = (1 + kappa) ((v_off - v_live) / v + (c_live - c_off) / c)``.
+The radius scales stay 1 here (they learn only in steady torque-free running; asserted), so
+the live slip at t lies within the offline range over the window, widened by
+``(1 + |kappa|) max|v_live - v_off| / min(v_off - |r| t/2)`` over the same window (plus 1e-12 for
+rounding). Holding omega against the current v_hat instead (the defect this catches) adds
+``a tau / v`` per step: 0.3 % slip (5 % of the largest slip) at 5 m/s^2, 5 ms and 11 m/s.
 """
 
 from __future__ import annotations
@@ -16,6 +28,13 @@ import numpy as np
 import pytest
 from _live_helpers import LOG, live_run, offline, on_offline_grid
 from numpy.lib.stride_tricks import sliding_window_view
+
+from contactpatch.vehicle.params import load_vehicle
+
+
+def live_grid(live, meta, off, off_meta, column):
+    """The live column on the offline rows (log time)."""
+    return on_offline_grid(live, meta, off, off_meta, column)[1]
 
 WINDOW = 5          # steps of 5 ms: 25 ms
 TOL = 0.02          # of the channel's largest |value|
@@ -48,6 +67,31 @@ def test_live_replay_matches_offline_estimate_within_the_sampling_bound(runs):
     assert max(worst.values()) <= 100 * TOL, worst
     # the hold is not a free pass: the speed agrees to 0.1 % of its largest value
     assert worst["est_vx"] <= 0.1, worst
+
+
+def test_live_slip_differs_from_offline_only_through_the_speed_estimate(runs):
+    live, meta, summary, off, off_meta = runs
+    assert summary["radius_scale"] == [1.0] * 4
+    _, v_live = on_offline_grid(live, meta, off, off_meta, "est_vx")
+    v_off = off["est_vx"].to_numpy()
+    dv = np.r_[np.full(WINDOW, np.nan),
+               sliding_window_view(np.abs(v_live - v_off), WINDOW + 1).max(axis=1)]
+    # the wheel centre's speed (v - r y) / cos(steer): d kappa = (1 + kappa) dv / (v - r y)
+    half_track = max(load_vehicle().tf, load_vehicle().tr) / 2.0
+    v_w = v_off - np.abs(live_grid(live, meta, off, off_meta, "yaw_rate")) * half_track
+    v_min = np.r_[np.full(WINDOW, np.nan), sliding_window_view(v_w, WINDOW + 1).min(axis=1)]
+    over = {}
+    for w in ("fl", "fr", "rl", "rr"):
+        col = f"est_kappa_{w}"
+        t, a = on_offline_grid(live, meta, off, off_meta, col)
+        o = off[col].to_numpy()
+        lo = np.r_[np.full(WINDOW, np.nan), sliding_window_view(o, WINDOW + 1).min(axis=1)]
+        hi = np.r_[np.full(WINDOW, np.nan), sliding_window_view(o, WINDOW + 1).max(axis=1)]
+        m = (t > 1.0) & (t < t[-1] - 0.05)
+        budget = (1.0 + np.abs(a[m])) * dv[m] / v_min[m] + 1e-12
+        excess = np.maximum(lo[m] - a[m], a[m] - hi[m])
+        over[w] = float((excess - budget).max())
+    assert max(over.values()) <= 0.0, over
 
 
 def test_live_output_never_nan_and_flags_are_codes(runs):

@@ -245,6 +245,29 @@ class LiveEngine(LoopMixin):
             self._force = ForceEstimator(self.vehicle, cfg, dt=self.dt)
         if "friction" in self.what:
             self._friction = OnlineFriction()
+        self._wheel_msgs = np.array([self._msg_index[self.decoder.message_of[f"omega_{w}"]]
+                                     if f"omega_{w}" in self._col else self._lead
+                                     for w in WHEELS])
+        self._wheel_frames_seen = np.full(4, -1, np.int64)
+        self._kappa_held, self._kappa_sd_held = np.zeros(4), np.zeros(4)
+
+    def _slip_at_frames(self, sp, stale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per wheel, the slip of the step that first used its newest wheel-speed frame.
+
+        A wheel's slip ``omega R / v - 1`` is known at its frames only: a step between two
+        frames holds omega while v_hat moves on, which makes a spurious slip of
+        ``-a tau / v`` (a = dv/dt, tau = the frame's age; braking at 8 m/s^2, a 10 ms cycle
+        and 10 m/s: +0.8 %, a saw-tooth at the task rate against the frame rate). So the
+        slip and its sd are taken at the step that first used a new frame of the wheel's
+        message and held until the next (or while the message is stale or before its first
+        frame: then the estimator's own, flagged, values).
+        """
+        n = self.frames[self._wheel_msgs]
+        fresh = (n != self._wheel_frames_seen) | stale[self._wheel_msgs] | (n == 0)
+        self._wheel_frames_seen = n
+        self._kappa_held[fresh] = sp.kappa[fresh]
+        self._kappa_sd_held[fresh] = sp.kappa_sd[fresh]
+        return self._kappa_held, self._kappa_sd_held
 
     # -- timeouts -----------------------------------------------------------------------------
     def timeouts(self) -> np.ndarray:
@@ -393,7 +416,8 @@ class LiveEngine(LoopMixin):
             sp = self._speed.step(u[0:4], u[4], u[5], u[6], u[7:11], u[11:15])
             j = self._slot["speed"]
             row[j], row[j + 1] = sp.vx, sp.vx_sd
-            row[j + 2:j + 6], row[j + 6:j + 10] = sp.kappa, sp.kappa_sd
+            kappa, kappa_sd = self._slip_at_frames(sp, stale)
+            row[j + 2:j + 6], row[j + 6:j + 10] = kappa, kappa_sd
             row[j + 10] = sp.valid
             row[j + 11:j + 15] = sp.qual
         if self._force is not None:
@@ -406,7 +430,7 @@ class LiveEngine(LoopMixin):
             row[j + 20] = fo.valid
         if self._friction is not None:
             ok = not reasons["friction"] and sp.valid and fo.valid
-            fr = self._friction.step(-sp.kappa, -fo.fx / np.maximum(fo.fz, 1.0),
+            fr = self._friction.step(-kappa, -fo.fx / np.maximum(fo.fz, 1.0),
                                      x[self._ix_brake], sp.vx, ok)
             j = self._slot["friction"]
             row[j:j + 20] = fr.T.ravel()
@@ -465,7 +489,9 @@ class LiveEngine(LoopMixin):
             ``frames``, ``unmapped_frames``, ``error_frames``, ``stale_events`` and
             ``stale_steps`` per message, ``overruns``, ``max_late_s`` [s],
             ``latency_s`` (``p50``, ``p99``, ``max``; frame arrival to estimate),
-            ``compute_s`` (the same of one step's computation), ``timeouts_s``.
+            ``compute_s`` (the same of one step's computation), ``timeouts_s``,
+            ``radius_scale`` (the speed estimator's wheel-radius calibration, FL FR RL RR [-];
+            empty without the speed family).
         """
         dur = self.steps * self.dt
         lat = np.concatenate(self.latencies) if self.latencies else np.zeros(0)
@@ -489,4 +515,6 @@ class LiveEngine(LoopMixin):
             "phase_offset_s": self.offset, "phase_shifts": self.phase_shifts,
             "latency_s": pct(lat), "compute_s": pct(comp),
             "timeouts_s": dict(zip(self.messages, map(float, self.timeouts()), strict=True)),
+            "radius_scale": ([] if self._speed is None else
+                             (self._speed.radius / self.vehicle.rw).tolist()),
         }
