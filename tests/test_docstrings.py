@@ -71,6 +71,16 @@ PUBLIC_API: dict[str, tuple[str, ...]] = {
     "read_table": ("contactpatch.io.table", "contactpatch.io"),
     "write_table": ("contactpatch.io.table", "contactpatch.io"),
     "InputError": ("contactpatch.errors",),
+    # online estimation on a CAN bus (docs/live.md)
+    "LiveConfig": ("contactpatch.live.engine",),
+    "LiveEngine": ("contactpatch.live.engine",),
+    "LiveDecoder": ("contactpatch.live.decode",),
+    "OnlineFriction": ("contactpatch.live.friction",),
+    "LiveParquetWriter": ("contactpatch.live.writer",),
+    "Replayer": ("contactpatch.live.replay",),
+    "read_frames": ("contactpatch.live.replay",),
+    "open_bus": ("contactpatch.live.session",),
+    "run_live": ("contactpatch.live.session",),
 }
 """Public name -> modules to find it in after ``contactpatch`` itself (tried in order)."""
 

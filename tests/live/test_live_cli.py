@@ -82,3 +82,14 @@ def test_replay_command_plays_a_log_onto_a_virtual_bus():
                               "--speed", "20"])
     assert code == 0, (out, err)
     assert "replayed 2005 frames" in out
+
+
+def test_live_command_announces_its_kernel_compile():
+    """`live` compiles the speed, force and friction-peak kernels on a cold cache: the
+    command must be in COMMAND_MODULES, or it starts silent for minutes (cli/_compile.py)."""
+    from contactpatch.cli._compile import COMMAND_MODULES, command_of
+
+    assert command_of(["live", "--replay", "x.asc"]) == "live"
+    mods = set(COMMAND_MODULES["live"])
+    assert {"estimators/_speed_kernels.py", "estimators/_forces_kernels.py",
+            "estimators/_peak_kernels.py"} <= mods

@@ -13,7 +13,8 @@ The slips have a tighter, derived bound. Live reports a wheel's slip at the step
 used its newest frame (held until the next: engine ``_slip_at_frames``); on this log the
 wheel-speed, yaw-rate and steering frames share their instants, on the task grid, so at that
 step s both paths have the same omega, yaw rate and steer, and kappa = omega R c_s / v_w - 1
-(v_w = (v - r y) / cos(steer), the wheel centre's speed) differs only through v_hat and the radius scale c_s:
+(v_w = (v - r y) / cos(steer), the wheel centre's speed) differs only through v_hat and the
+radius scale c_s:
 ``kappa_live(s) - kappa_off(s) = (1 + kappa) ((v_off - v_live) / v + (c_live - c_off) / c)``.
 The radius scales stay 1 here (they learn only in steady torque-free running; asserted), so
 the live slip at t lies within the offline range over the window, widened by

@@ -51,6 +51,7 @@ _SMART = ("estimators/smart_tyre/_kernels.py",)
 COMMAND_MODULES: dict[str, tuple[str, ...]] = {
     "simulate": _BENCH,
     "estimate": _ESTIMATE,
+    "live": _ESTIMATE,              # speed, forces and the friction peak on the bus's frames
     "evaluate": _ESTIMATE,          # the force baselines are re-run on the log's sensor columns
     "convert": (),
     "demo": _BENCH + _ESTIMATE + _SMART,

@@ -253,7 +253,7 @@ class LiveDecoder:
 
         Parameters
         ----------
-        arbitration_id : int
+        arbitration_id : int [-]
             The frame's identifier.
         is_extended : bool
             29-bit identifier.
@@ -277,7 +277,7 @@ class LiveDecoder:
 
         Parameters
         ----------
-        arbitration_id : int
+        arbitration_id : int [-]
             The frame's identifier.
         is_extended : bool
             29-bit identifier.

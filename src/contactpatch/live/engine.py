@@ -385,7 +385,7 @@ class LiveEngine(LoopMixin):
 
         Parameters
         ----------
-        k : int
+        k : int [-]
             Step number; its time is ``k / rate_hz`` [s] of bus time.
         started : float [s]
             ``time.perf_counter`` when the step started (for its computation time).

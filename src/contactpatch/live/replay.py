@@ -88,7 +88,7 @@ class Replayer(threading.Thread):
         whose frames are not sent.
     jitter_s : float [s]
         Largest random delay added to each frame (log time).
-    seed : int
+    seed : int [-]
         Seed of the jitter.
     t0 : float or None [s]
         ``time.perf_counter`` of the first frame (default: when the thread starts).

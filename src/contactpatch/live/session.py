@@ -113,7 +113,7 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
         Set to stop (Ctrl-C).
     on_engine : callable, optional
         ``on_engine(engine)`` once the engine exists (the terminal view).
-    rt_priority : int
+    rt_priority : int [-]
         1-99: run the task loop (and a replay thread) under the real-time ``SCHED_FIFO``
         policy at this priority (Linux; root or ``CAP_SYS_NICE``), so that other processes
         do not delay the task instants; the Parquet writer thread stays at normal priority.

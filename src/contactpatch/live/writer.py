@@ -240,7 +240,7 @@ class LiveParquetWriter:
 
         Parameters
         ----------
-        block : dict of str to array_like
+        block : dict of str to array_like [SI, per column]
             Columns of equal length.
         """
         if self._queue is None:
@@ -271,7 +271,7 @@ class LiveParquetWriter:
 
         Parameters
         ----------
-        block : dict of str to array_like
+        block : dict of str to array_like [SI, per column]
             Columns of equal length.
         """
         table = pa.table(block)
