@@ -8,6 +8,7 @@ import io
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+import pytest
 from _live_helpers import LOG, MAP, decoder
 
 
@@ -110,3 +111,38 @@ def test_writer_footer_is_valid_after_every_block_and_takes_the_final_metadata(t
     out = bytearray()
     w._write_struct(out, fields)
     assert end == len(raw) - 8 and bytes(out) == raw[len(raw) - 8 - n:len(raw) - 8]
+
+
+def test_output_is_a_valid_table_before_the_first_second(tmp_path):
+    """The engine's empty block makes the file readable (its columns, no rows) from the
+    start: a kill in the first second leaves a table, not a 4-byte 'PAR1'."""
+    from contactpatch.io.table import read_table
+    from contactpatch.live.engine import LiveConfig, LiveEngine
+    from contactpatch.live.writer import LiveParquetWriter
+
+    eng = LiveEngine(decoder(), config=LiveConfig(compensate=True))
+    path = tmp_path / "early.parquet"
+    lw = LiveParquetWriter(path, {"live": {}})
+    lw.write(eng.empty_block())
+    df, _ = read_table(path)
+    assert len(df) == 0 and len(df.columns) == len(eng.names) + len(eng.what)
+    eng.sink = lw.write
+    for k in range(250):
+        eng.step(k, 0.0)
+    f = pq.ParquetFile(path)
+    assert f.metadata.num_row_groups == 1 and f.metadata.num_rows == 200
+    lw.close()
+    df, _ = read_table(path)
+    assert df["live_reason_speed"].str.startswith("no frame of ESC_WheelSpeeds").all()
+
+
+def test_interface_that_does_not_open_leaves_an_earlier_output_alone(tmp_path):
+    from contactpatch.live.engine import LiveConfig
+    from contactpatch.live.loop import LiveError
+    from contactpatch.live.session import run_live
+
+    out = tmp_path / "earlier.parquet"
+    out.write_bytes(b"an earlier run")
+    with pytest.raises(LiveError, match="cannot open CAN interface"):
+        run_live(decoder(), "no_such_iface", "can0", LiveConfig(), out=out, duration=1.0)
+    assert out.read_bytes() == b"an earlier run"

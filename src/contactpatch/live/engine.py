@@ -463,6 +463,24 @@ class LiveEngine(LoopMixin):
                              f"stale {name} ({ages[i]:.3f} s > {tmo[i]:.3f} s)")
         return "; ".join(parts)
 
+    def empty_block(self) -> dict:
+        """A block of no rows with the output's columns and types (the writer's first, so
+        that the file is a valid Parquet table before the first second of steps).
+
+        Returns
+        -------
+        dict
+            Column -> empty array (int8 for flags, float64, a pyarrow string array for the
+            reasons).
+        """
+        import pyarrow as pa
+
+        block = {name: np.zeros(0, np.int8 if j in self._ints else float)
+                 for j, name in enumerate(self.names)}
+        for f in self.what:
+            block[f"live_reason_{f}"] = pa.array([], pa.string())
+        return block
+
     def flush(self) -> None:
         """Hand the buffered task steps to the sink as one block (a Parquet row group)."""
         n = self._r

@@ -151,8 +151,7 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
         meta["live"]["replay"] = {"file": str(replay), "sha256": _sha256(replay),
                                   "t0_log_s": float(frames[0].timestamp),
                                   **{k: v for k, v in (replay_options or {}).items()}}
-    writer = LiveParquetWriter(out, meta) if out is not None else None
-    engine = LiveEngine(decoder, vehicle, config, sink=writer.put if writer else None)
+    engine = LiveEngine(decoder, vehicle, config)
     if on_engine is not None:
         on_engine(engine)
     keep_stamps = {"preserve_timestamps": True} if config.clock == "bus" else {}
@@ -160,6 +159,17 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
         raise LiveError("--clock bus follows a replay's timestamps: give --replay",
                         channel="clock")
     bus = open_bus(interface, channel, **keep_stamps)
+    writer = None
+    if out is not None:
+        # only once the bus is open (an interface that does not open leaves an earlier file
+        # alone), and valid from the start: the schema with no rows before the first second
+        try:
+            writer = LiveParquetWriter(out, meta)
+            writer.write(engine.empty_block())
+        except BaseException:
+            bus.shutdown()
+            raise
+        engine.sink = writer.put
     player = None
     # what is loaded by now stays: the collector's full passes skip it (they stalled the loop
     # by up to 0.37 s, once a few seconds, with numba, pandas and pyarrow loaded)

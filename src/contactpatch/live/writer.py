@@ -25,6 +25,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from contactpatch.errors import InputError
 from contactpatch.io.table import META_KEY, column_metadata
 
 __all__ = ["LiveParquetWriter"]
@@ -288,7 +289,10 @@ class LiveParquetWriter:
         flen = int.from_bytes(raw[-8:-4], "little")
         meta, _ = _read_struct(raw, len(raw) - 8 - flen)
         rg_bytes = raw[len(_MAGIC):len(raw) - 8 - flen]
-        groups = _field(meta, 4)[2][1]
+        # a block of no rows (the schema before the first second) adds no row group
+        groups = [rg for rg in _field(meta, 4)[2][1] if _field(rg, 3)[2] > 0]
+        if not groups:
+            rg_bytes = b""
         for rg in groups:
             _shift_row_group(rg, self._end - len(_MAGIC), len(self._groups))
             enc = bytearray()
@@ -370,4 +374,4 @@ class LiveParquetWriter:
         os.fsync(self._fd)
         os.close(self._fd)
         if self.error is not None:
-            raise OSError(f"writing {self.path} failed: {self.error}")
+            raise InputError(f"writing the output failed: {self.error}", file=self.path)
