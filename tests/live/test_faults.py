@@ -33,3 +33,21 @@ def test_jitter_within_the_timeout_is_not_flagged(tmp_path):
     t = live["t"].to_numpy()
     assert (live["live_valid_speed"].to_numpy()[t > 0.1] == 1).all()
     assert not summary["stale_events"]
+
+
+def test_a_run_leaves_the_interpreter_as_it_found_it(tmp_path):
+    """run_live freezes the collector and shortens the switch interval for the run only: a
+    program that calls it (or a test session) must get both back."""
+    import gc
+    import sys
+
+    from _live_helpers import LOG, decoder
+
+    from contactpatch.live.engine import LiveConfig
+    from contactpatch.live.session import run_live
+
+    before = (gc.get_freeze_count(), sys.getswitchinterval())
+    s = run_live(decoder(), "virtual", "test-restore", LiveConfig(speed=20.0, clock="bus"),
+                 duration=0.5, replay=LOG)
+    assert s["steps"] == 101
+    assert (gc.get_freeze_count(), sys.getswitchinterval()) == before

@@ -173,6 +173,7 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
     player = None
     # what is loaded by now stays: the collector's full passes skip it (they stalled the loop
     # by up to 0.37 s, once a few seconds, with numba, pandas and pyarrow loaded)
+    frozen = gc.get_freeze_count()
     gc.freeze()
     policy = _realtime(rt_priority)
     switch = sys.getswitchinterval()
@@ -202,6 +203,8 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
             player.bus.shutdown()
         bus.shutdown()
         sys.setswitchinterval(switch)
+        if frozen == 0:         # a library call leaves the collector as it found it
+            gc.unfreeze()
         if policy is not None:
             os.sched_setscheduler(0, *policy)
         if writer is not None:
