@@ -93,3 +93,10 @@ def test_live_command_announces_its_kernel_compile():
     mods = set(COMMAND_MODULES["live"])
     assert {"estimators/_speed_kernels.py", "estimators/_forces_kernels.py",
             "estimators/_peak_kernels.py"} <= mods
+
+
+def test_replay_of_an_mdf_file_of_signals_says_why_it_has_no_frames():
+    code, out, err = run_cli(["replay", ROOT / "examples" / "logs" / "esc_brake_lane_change.mf4",
+                              "--interface", "virtual", "--channel", "mdf"])
+    assert code == 2 and "decoded signals" in err and "CAN_DataFrame" in err, (out, err)
+    assert "Traceback" not in out + err

@@ -57,7 +57,9 @@ def read_frames(path: Path) -> list:
         raise InputError(f"not a readable {path.suffix} CAN log ({type(exc).__name__}: {exc})"
                          [:300], file=path) from None
     if not frames:
-        raise InputError("no CAN frames in the log", file=path)
+        raise InputError("no CAN frames in the log" + (
+            " (an MDF file of decoded signals has none: replay needs one that logged the bus, "
+            "with CAN_DataFrame groups)" if path.suffix.lower() == ".mf4" else ""), file=path)
     return frames
 
 
