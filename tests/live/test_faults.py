@@ -51,3 +51,30 @@ def test_a_run_leaves_the_interpreter_as_it_found_it(tmp_path):
                  duration=0.5, replay=LOG)
     assert s["steps"] == 101
     assert (gc.get_freeze_count(), sys.getswitchinterval()) == before
+
+
+def test_a_looped_replay_never_repeats_an_instant():
+    """Each lap of ``--loop`` starts one usual step after the previous lap's last instant:
+    the wheel-speed frames stay 10 ms apart across the seam (the sample log's frames share
+    their instants, which once made the lap period the span alone)."""
+    import can
+    from _live_helpers import LOG, WHEEL_ID
+
+    from contactpatch.live.replay import Replayer, read_frames
+
+    frames = read_frames(LOG)
+    rx = can.Bus(interface="virtual", channel="test-loop", preserve_timestamps=True)
+    tx = can.Bus(interface="virtual", channel="test-loop", preserve_timestamps=True)
+    player = Replayer(tx, frames, speed=50.0, loop=True)
+    player.start()
+    got = []
+    while len(got) < 700:       # 1.4 laps of 501 wheel-speed frames
+        m = rx.recv(timeout=2.0)
+        assert m is not None
+        if m.arbitration_id == WHEEL_ID:
+            got.append(m.timestamp)
+    player.stop()
+    player.join(timeout=2.0)
+    rx.shutdown()
+    tx.shutdown()
+    np.testing.assert_allclose(np.diff(got), 0.01, atol=1e-6)

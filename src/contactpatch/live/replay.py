@@ -132,8 +132,11 @@ class Replayer(threading.Thread):
         import can
 
         t0 = time.perf_counter() if self.t0 is None else self.t0
-        period = self.span + (float(np.median(np.diff(self.times))) if len(self.times) > 1
-                              else 0.0)
+        # a lap is the log's span plus its usual step between distinct instants (frames that
+        # share an instant make the median of all steps 0, which stamped a lap's first
+        # frames at the previous lap's last instant)
+        steps = np.diff(np.unique(self.times))
+        period = self.span + (float(np.median(steps)) if steps.size else 0.0)
         lap = 0
         try:
             while not self._stop_req.is_set():
