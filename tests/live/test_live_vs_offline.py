@@ -6,8 +6,8 @@ steering, 20 ms for brake pressures and drive torques), where the offline table 
 linearly between frames on its 200 Hz grid. So the live estimate at t must lie within the
 range the offline estimate takes over [t - 25 ms, t] (the longest cycle plus one task step),
 widened by 2 % of the channel's largest value for what the hold does to the filters (measured
-worst 1.6 %, on est_fx_rl). Compared from 1 s on (the estimators' start differs: live starts on
-the first frames, with the not-yet-received messages missing).
+worst 1.60 %, est_kappa_fr, and 1.59 %, est_fx_rl). Compared from 1 s on (the estimators'
+start differs: live starts on the first frames, with the not-yet-received messages missing).
 
 The slips have a tighter, derived bound. Live reports a wheel's slip at the step that first
 used its newest frame (held until the next: engine ``_slip_at_frames``); on this log the
