@@ -82,3 +82,21 @@ def test_replay_command_plays_a_log_onto_a_virtual_bus():
                               "--speed", "20"])
     assert code == 0, (out, err)
     assert "replayed 2005 frames" in out
+
+
+def test_live_command_announces_its_kernel_compile():
+    """`live` compiles the speed, force and friction-peak kernels on a cold cache: the
+    command must be in COMMAND_MODULES, or it starts silent for minutes (cli/_compile.py)."""
+    from contactpatch.cli._compile import COMMAND_MODULES, command_of
+
+    assert command_of(["live", "--replay", "x.asc"]) == "live"
+    mods = set(COMMAND_MODULES["live"])
+    assert {"estimators/_speed_kernels.py", "estimators/_forces_kernels.py",
+            "estimators/_peak_kernels.py"} <= mods
+
+
+def test_replay_of_an_mdf_file_of_signals_says_why_it_has_no_frames():
+    code, out, err = run_cli(["replay", ROOT / "examples" / "logs" / "esc_brake_lane_change.mf4",
+                              "--interface", "virtual", "--channel", "mdf"])
+    assert code == 2 and "decoded signals" in err and "CAN_DataFrame" in err, (out, err)
+    assert "Traceback" not in out + err

@@ -57,7 +57,9 @@ def read_frames(path: Path) -> list:
         raise InputError(f"not a readable {path.suffix} CAN log ({type(exc).__name__}: {exc})"
                          [:300], file=path) from None
     if not frames:
-        raise InputError("no CAN frames in the log", file=path)
+        raise InputError("no CAN frames in the log" + (
+            " (an MDF file of decoded signals has none: replay needs one that logged the bus, "
+            "with CAN_DataFrame groups)" if path.suffix.lower() == ".mf4" else ""), file=path)
     return frames
 
 
@@ -88,7 +90,7 @@ class Replayer(threading.Thread):
         whose frames are not sent.
     jitter_s : float [s]
         Largest random delay added to each frame (log time).
-    seed : int
+    seed : int [-]
         Seed of the jitter.
     t0 : float or None [s]
         ``time.perf_counter`` of the first frame (default: when the thread starts).
@@ -130,8 +132,11 @@ class Replayer(threading.Thread):
         import can
 
         t0 = time.perf_counter() if self.t0 is None else self.t0
-        period = self.span + (float(np.median(np.diff(self.times))) if len(self.times) > 1
-                              else 0.0)
+        # a lap is the log's span plus its usual step between distinct instants (frames that
+        # share an instant make the median of all steps 0, which stamped a lap's first
+        # frames at the previous lap's last instant)
+        steps = np.diff(np.unique(self.times))
+        period = self.span + (float(np.median(steps)) if steps.size else 0.0)
         lap = 0
         try:
             while not self._stop_req.is_set():
