@@ -138,7 +138,8 @@ def test_the_examples_parse():
 
     folder = Path(__file__).parents[2] / "examples" / "campaigns"
     specs = {p.stem: load_spec(p) for p in sorted(folder.glob("*.toml"))}
-    assert set(specs) == {"quick-forces", "roads-and-cars", "smart-tyre-pressure", "speed-abs"}, specs
+    assert set(specs) == {"quick-forces", "roads-and-cars", "smart-tyre-pressure",
+                          "speed-abs"}, specs
     assert case_count(specs["quick-forces"]) == 40
     assert case_count(specs["roads-and-cars"]) == 12
     pressures = specs["smart-tyre-pressure"].factor("pressure_bar").values
