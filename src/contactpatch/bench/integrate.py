@@ -25,6 +25,7 @@ import numpy as np
 
 from contactpatch._jit import formula, kernel
 from contactpatch.bench import hydraulics as hy
+from contactpatch.bench._borrow import borrowed, keep_alive
 from contactpatch.bench.controllers import (
     ABS_SLIP_CONTROL,
     ABS_THRESHOLD,
@@ -379,6 +380,23 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
     relax = pv[P_RELAX] > 0.5
     ymax = 0.5 * max(pv[P_TF], pv[P_TR])
     xmax = max(pv[P_LF], pv[P_LR])
+    # the step uses borrowed views (no reference counting, bench/_borrow.py): the arguments
+    # are held by the caller, the kernel's own arrays by ``owners`` up to keep_alive below
+    owners = (x, xs, dk, acc, out, scratch, u, ws, wx, wy, phase, cap, t_act, active,
+              omega_prev, req, t_first, hyd, tst, p_mc, inlet, outlet, cursors, theta, acc_th)
+    x, xs, dk, acc = borrowed(x), borrowed(xs), borrowed(dk), borrowed(acc)
+    out, scratch, u, ws = borrowed(out), borrowed(scratch), borrowed(u), borrowed(ws)
+    wx, wy, phase, cap = borrowed(wx), borrowed(wy), borrowed(phase), borrowed(cap)
+    t_act, active, omega_prev = borrowed(t_act), borrowed(active), borrowed(omega_prev)
+    req, t_first, hyd, tst = borrowed(req), borrowed(t_first), borrowed(hyd), borrowed(tst)
+    p_mc, inlet, outlet = borrowed(p_mc), borrowed(inlet), borrowed(outlet)
+    cursors, theta, acc_th = borrowed(cursors), borrowed(theta), borrowed(acc_th)
+    pv, tp, surf, ctrl = borrowed(pv), borrowed(tp), borrowed(surf), borrowed(ctrl)
+    road_info, patches = borrowed(road_info), borrowed(patches)
+    steer_t, steer_v = borrowed(steer_t), borrowed(steer_v)
+    brake_t, brake_v = borrowed(brake_t), borrowed(brake_v)
+    speed_t, speed_v = borrowed(speed_t), borrowed(speed_v)
+    path_x, path_y = borrowed(path_x), borrowed(path_y)
     for k in range(n_steps):
         t = k * h
         _wheel_surfaces(road_info, patches, split_y, x[X], x[Y], x[PSI], wx, wy, ws)
@@ -462,6 +480,7 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
                 x[q] += hh / 6.0 * acc[q]
             for i in range(4):
                 theta[i] += hh / 6.0 * acc_th[i]
+    keep_alive(owners)
     return rec_x, rec_u, rec_o, rec_abs, rec_ws, u_grid, theta_grid, omega_grid
 
 
