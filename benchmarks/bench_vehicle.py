@@ -169,9 +169,39 @@ def contactpatch_runs(batch: int, repeat: int):
     return kernel, full, bk, bf, _WALL[-1]
 
 
+def _borrowed_intrinsic():
+    """numba intrinsic: the array without an owner reference (a null meminfo: numba's reference
+    counting then does no atomic operation). The same as contactpatch.bench._borrow.borrowed,
+    defined here so that the loops below are the same on a tree without that module."""
+    from numba.core import cgutils, types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def borrowed(typingctx, arr):
+        if not isinstance(arr, types.Array):
+            return None
+
+        def codegen(context, builder, sig, args):
+            src = context.make_array(arr)(context, builder, value=args[0])
+            dst = context.make_array(arr)(context, builder)
+            dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
+            dst.parent = cgutils.get_null_value(dst.parent.type)
+            for f in ("nitems", "itemsize", "data", "shape", "strides"):
+                setattr(dst, f, getattr(src, f))
+            return dst._getvalue()
+
+        return arr(arr), codegen
+
+    return borrowed
+
+
 def profile(repeat: int):
     """(rhs with outputs [s], rhs stage [s], MF 4-wheel pass [s], kernel per step [s],
-    reference [s]) per call: where a step's time goes."""
+    reference [s]) per call: where a step's time goes.
+
+    The tight loops hand the plant and the MF pass borrowed arrays (no reference counting, as
+    the kernel's step does since bench/_borrow.py), so that their figures are the functions'
+    own cost, not numba's call overhead of the loop."""
     from contactpatch._jit import kernel as compiled
     from contactpatch.bench.integrate import run
     from contactpatch.bench.manoeuvres import build
@@ -184,24 +214,30 @@ def profile(repeat: int):
     res = simulate("step-steer", duration=T_SIM)
     pp = res.plant
     xs, us = res.raw.x, res.raw.u
+    borrowed = _borrowed_intrinsic()
 
     @compiled
     def rhs_loop(xs, us, pv, tp, surf, n, outputs):
-        dx = np.zeros(md.N_STATE)
-        out = np.zeros(md.N_BUF)
-        ws = np.zeros(4, dtype=np.int64)
+        dx_o = np.zeros(md.N_STATE)
+        out_o = np.zeros(md.N_BUF)
+        ws_o = np.zeros(4, dtype=np.int64)
+        dx, out, ws = borrowed(dx_o), borrowed(out_o), borrowed(ws_o)
+        xs, us, pv = borrowed(xs), borrowed(us), borrowed(pv)
+        tp, surf = borrowed(tp), borrowed(surf)
         acc = 0.0
         for k in range(n):
             j = k % xs.shape[0]
             md._rhs_full(0.0, xs[j], us[j], pv, tp, surf, ws, dx, out, outputs)
             acc += dx[0]
-        return acc
+        return acc + dx_o[0] + out_o[0] + ws_o[0]        # (the owners live to here)
 
     @compiled
     def mf_loop(xs, tp, t_lo, t_hi, n):
-        buf = np.zeros(w4.N_WORK)
-        fz, kap, tana, v = np.ones(4), np.ones(4), np.ones(4), np.ones(4)
-        mu, fx, fy = np.ones(4), np.ones(4), np.ones(4)
+        own = (np.zeros(w4.N_WORK), np.ones(4), np.ones(4), np.ones(4), np.ones(4),
+               np.ones(4), np.ones(4), np.ones(4))
+        buf, fz, kap, tana = borrowed(own[0]), borrowed(own[1]), borrowed(own[2]), borrowed(own[3])
+        v, mu, fx, fy = borrowed(own[4]), borrowed(own[5]), borrowed(own[6]), borrowed(own[7])
+        xs, tp = borrowed(xs), borrowed(tp)
         acc = 0.0
         for k in range(n):
             j = k % xs.shape[0]
@@ -212,7 +248,7 @@ def profile(repeat: int):
                 v[i] = xs[j, md.VX]
             w4.fx_fy_wheels4_bench(tp, t_lo, t_hi, fz, kap, tana, v, mu, buf, fx, fy)
             acc += fx[0] + fy[1]
-        return acc
+        return acc + own[0][0] + own[7][0]              # (the owners live to here)
 
     @compiled
     def reference(p, n):

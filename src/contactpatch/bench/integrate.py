@@ -93,6 +93,7 @@ from contactpatch.vehicle.model import (
     X,
     Y,
     _rhs_full,
+    _steer_cache,
     _wheel_geometry,
 )
 from contactpatch.vehicle.model import (
@@ -146,10 +147,10 @@ def _rhs_road(t, x, u, pv, tp, surf, road_info, patches, split_y, wx, wy, ws, dx
 
 
 @formula
-def _driving_slip_excess(ctrl, x, pv, surf, ws, wx, wy, delta):
-    """Largest (omega R - v_wx)/max(v_wx, 1) - C_TCS_SLIP lambda* over the driven wheels [-]."""
+def _driving_slip_excess(ctrl, x, pv, surf, ws, wx, wy, cd, sd):
+    """Largest (omega R - v_wx)/max(v_wx, 1) - C_TCS_SLIP lambda* over the driven wheels [-];
+    cd, sd: cos, sin of the front steer angle."""
     df = ctrl[C_DRIVE_FRONT]
-    cd, sd = math.cos(delta), math.sin(delta)
     worst = -1.0
     for i in range(4):
         if (i < 2 and df <= 0.0) or (i >= 2 and df >= 1.0):
@@ -192,9 +193,10 @@ def _wheel_accel(x, omega_prev, i, h, rw, have_prev):
 
 
 @formula
-def _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, have_prev, req, omega_prev, phase,
-            cap, t_act, active, t_first):
-    """Brake torques u[U_BRAKE:] from the pedal demand [m/s^2], VDC, then ABS per wheel."""
+def _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, cd, sd, t, h, have_prev, req, omega_prev,
+            phase, cap, t_act, active, t_first):
+    """Brake torques u[U_BRAKE:] from the pedal demand [m/s^2], VDC, then ABS per wheel;
+    cd, sd: cos, sin of the front steer angle u[U_DELTA]."""
     if demand <= 0.0 and ctrl[C_VDC_ON] < 0.5 and (active[0] | active[1] | active[2]
                                                    | active[3]) == 0:
         # nothing brakes: the same result as the full block (ABS passes t_req = 0 through)
@@ -205,7 +207,6 @@ def _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, have_prev, req, omeg
     rw = pv[P_RW]
     delta = u[U_DELTA]
     _brake_requests(ctrl, x, pv, surf, ws, delta, demand, req)
-    cd, sd = math.cos(delta), math.sin(delta)
     for i in range(4):
         vwx, lam = _wheel_slip(x, i, cd, sd, wx, wy, rw)
         a_wheel = _wheel_accel(x, omega_prev, i, h, rw, have_prev)
@@ -406,9 +407,14 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
         else:
             delta = _interp_cursor(t, steer_t, steer_v, cursors, 0)
         u[U_DELTA] = delta
+        # cos, sin of the steer once per step: the controllers' and the plant's (its cache of
+        # them in out and scratch, filled here as the plant would on a miss: the same values)
+        cd, sd = math.cos(delta), math.sin(delta)
+        _steer_cache(out, delta, cd, sd)
+        _steer_cache(scratch, delta, cd, sd)
         # --- traction control, speed controller -> drive torque, open differentials
         df = ctrl[C_DRIVE_FRONT]
-        tcs = _tcs_cap(ctrl, tcs, _driving_slip_excess(ctrl, x, pv, surf, ws, wx, wy, delta),
+        tcs = _tcs_cap(ctrl, tcs, _driving_slip_excess(ctrl, x, pv, surf, ws, wx, wy, cd, sd),
                        t_drive, h)
         v_target = _interp_cursor(t, speed_t, speed_v, cursors, 1)
         t_drive, integ = _speed_control(ctrl, v_target, x[VX], integ, h, m, g, pv[P_FROLL], rw,
@@ -421,8 +427,8 @@ def _run(x0, n_steps, n_sub, h, pv, tp, surf, road_info, patches, split_y, ctrl,
             _brakes_hydraulic(ctrl, x, u, pv, surf, ws, wx, wy, demand, h, k > 0, req,
                               omega_prev, hyd, tst, active, p_mc, inlet, outlet)
         else:
-            _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, t, h, k > 0, req, omega_prev,
-                    phase, cap, t_act, active, t_first)
+            _brakes(ctrl, x, u, pv, surf, ws, wx, wy, demand, cd, sd, t, h, k > 0, req,
+                    omega_prev, phase, cap, t_act, active, t_first)
         if n_sub > 1:
             for q in range(N_INPUT):
                 u_grid[k, q] = u[q]

@@ -218,6 +218,15 @@ def _relaxation_wheels4(tp, out):
                 out[_W_SK + i], out[_W_SA + i] = _relaxation4(tp, out[O_FZ:O_FZ + 4], i)
 
 
+@formula
+def _steer_cache(out, delta, cd, sd):
+    """Fill the right-hand side's cache of the steer in ``out`` (cd, sd = cos, sin of delta
+    [rad]) where :func:`_rhs_full` would on a miss; a hit is left as it is."""
+    if not (out[_W_VALID] == 1.0 and out[_W_DELTA] == delta):
+        out[_W_DELTA], out[_W_COS], out[_W_SIN] = delta, cd, sd
+        out[_W_VALID] = 1.0
+
+
 @kernel(fma=True)
 def _rhs_full(t, x, u, pv, tp, surf, wheel_surf, dx, out, outputs=True):
     """Right-hand side dx/dt and outputs of the 7-DOF plant (see the module docstring).
