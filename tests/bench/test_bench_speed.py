@@ -11,8 +11,10 @@ The second is met (five sets of seven interleaved runs: 1.05-1.07 and one outlie
 at the margin, 1.09-1.12, on a more loaded machine: the overhead is memory traffic, which
 other processes slow down more than the kernel's arithmetic); the test asserts the median of
 five sets, in a fresh interpreter (in one that has already run two dozen other cases the
-figures come out 1.11-1.13: see docs/bench_speed.md). The last is not met: a strict xfail
-stating the measured figures.
+figures come out 1.11-1.13: see docs/bench_speed.md). Since the step lost its reference
+counting (bench/_borrow.py) the kernel is ~25 % faster and simulate()'s unchanged overhead
+(~2.4 ms) weighs more: 1.08 at load ~6, 1.12-1.16 at load ~12. The last is not met: a strict
+xfail stating the measured figures.
 """
 
 from __future__ import annotations
@@ -100,10 +102,11 @@ def test_simulate_within_10_percent_of_kernel():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "kernel step / four 4-wheel MF passes = 2.5-3.1, medians 2.75-2.98 (profile, thread "
-    "CPU: step ~2.8 us, MF pass ~0.23 us, plant stage ~0.41 us); the four plant stages "
-    "alone are ~1.9x; about a quarter of the kernel's samples are numba's atomic "
-    "NRT_incref/NRT_decref (perf); target <= 1.5"))
+    "kernel step / four 4-wheel MF passes = 2.03 at load ~6 and 2.54 at load ~12 (profile, "
+    "thread CPU: step 1.60-2.08 us, MF pass ~0.20-0.21 us, plant stage 2-4 ~0.35-0.37 us); "
+    "the step's reference counting is gone (bench/_borrow.py: the rest fell from 1.34 to "
+    "0.59 us at load 12, ~0.17 us at load 6), the plant's four stages alone are 1.76x: "
+    "target <= 1.5"))
 def test_step_within_1_5_of_four_mf_passes():
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
     import bench_vehicle
