@@ -13,7 +13,8 @@ other processes slow down more than the kernel's arithmetic); the test asserts t
 five sets, in a fresh interpreter (in one that has already run two dozen other cases the
 figures come out 1.11-1.13: see docs/bench_speed.md). Since the step lost its reference
 counting (bench/_borrow.py) the kernel is ~25 % faster and simulate()'s unchanged overhead
-(~2.4 ms) weighs more: 1.08 at load ~6, 1.12-1.16 at load ~12. The last is not met: a strict
+(~2.4 ms) weighs more: 1.08 at load ~6, 1.12-1.16 in one set at load ~12
+(this test then failed once and passed once: at the margin). The last is not met: a strict
 xfail stating the measured figures.
 """
 
