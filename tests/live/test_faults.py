@@ -78,3 +78,37 @@ def test_a_looped_replay_never_repeats_an_instant():
     rx.shutdown()
     tx.shutdown()
     np.testing.assert_allclose(np.diff(got), 0.01, atol=1e-6)
+
+
+def test_after_a_whole_bus_silence_no_estimate_comes_back_valid_and_wrong(tmp_path):
+    """Every message lost for 1 s (2-3 s) while the car brakes (it brakes from 1.1 s to the
+    log's end, all wheels slipping 3-6 %): the held speed is 4.5 m/s out of date and the
+    wheels cannot tell the true speed, so the speed, slip and friction must stay not valid
+    (the old code flagged them valid from 3.02 s with est_vx 2.3 % of its largest value from
+    offline, est_kappa_fl 45 %); the forces, whose wheel dynamics re-acquire at once, are
+    valid again within 1 s, and wherever valid after the silence back within their pre-fault
+    band against the offline estimate."""
+    from _live_helpers import offline, on_offline_grid
+
+    live, meta, summary = live_run(tmp_path, "silence", drop=[(None, 2.0, 3.0)])
+    off, off_meta = offline()
+    t = live["t"].to_numpy() + meta["live"]["replay"]["t0_log_s"]
+    after = t >= 3.0
+    for f in ("speed", "friction"):
+        assert (live[f"live_valid_{f}"].to_numpy()[after] == 0).all(), f
+    assert live["live_reason_speed"][t > 3.3].str.contains("not observable").all()
+    ok = live["live_valid_forces"].to_numpy() == 1
+    assert ok[after & (t <= 3.0 + 0.3)].any() and ok[t > 3.3].all()
+    for col in ("est_fx_fl", "est_fx_fr", "est_fx_rl", "est_fx_rr", "est_fy_front",
+                "est_fy_rear"):
+        tg, a = on_offline_grid(live, meta, off, off_meta, col)
+        o = off[col].to_numpy()
+        ok_g = np.interp(tg, t, ok.astype(float)) == 1.0
+        err = np.abs(a - o)
+        pre = err[(tg > 1.0) & (tg < 2.0)].max()
+        post = ok_g & (tg >= 3.0) & (tg < tg[-1] - 0.05)
+        assert post.sum() > 300 and err[post].max() <= pre, (col, err[post].max(), pre)
+    # the reason the speed must not come back: its error after the silence (not a free pass)
+    tg, v = on_offline_grid(live, meta, off, off_meta, "est_vx")
+    e = np.abs(v - off["est_vx"].to_numpy())
+    assert e[tg > 3.2].min() > 10 * e[(tg > 1.0) & (tg < 2.0)].max()

@@ -72,6 +72,15 @@ WARM_S = 1.2
 DEFAULT_TIMEOUT_S = 0.1
 """[s] Timeout of a message whose cycle is neither in the DBC nor measured yet."""
 
+SETTLE_S = 0.25
+"""[s] After a silence of the accelerometer's message every family stays not valid this long
+once it is back; the speed (and slip, friction) until the wheels have rolled free this long,
+when the speed estimator restarts from them (docs/live.md, "After a silence")."""
+
+FREE_TORQUE_NM = 50.0
+"""[N m] Brake and drive torque below which a wheel rolls free (the friction events'
+``brake_on``): its speed is then the vehicle's."""
+
 _SPEED_IN = (*wheel_channels("omega"), "ax", "yaw_rate", "steer_angle",
              *wheel_channels("brake_torque"), *wheel_channels("drive_torque"))
 _FAMILY_NEEDS = {"speed": _SPEED_IN, "forces": tuple(FORCE_REQUIRED),
@@ -201,6 +210,13 @@ class LiveEngine(LoopMixin):
         self.gaps: Counter = Counter()      # message -> steps stale
         self._stale_prev = np.zeros(len(self.messages), bool)
         self.stale_events: Counter = Counter()
+        self.restarts = 0
+        self._settle_until, self._blind, self._free_steps = -1, False, 0
+        self._seen_prev = np.zeros(len(self.messages), bool)
+        # the message whose silence leaves the speed unobservable: the accelerometer's (the
+        # estimator dead-reckons through a wheel-speed gap with it), else the wheel speeds'
+        self._dr_msgs = [self._msg_of_col[self._col["ax"]]] if "ax" in self._col else \
+            sorted(set(self._wheel_msgs_of()))
         self._warm()
 
     def _warm(self) -> None:
@@ -230,6 +246,8 @@ class LiveEngine(LoopMixin):
         self.gaps.clear()
         self.stale_events.clear()
         self._stale_prev[:] = False
+        self.restarts, self._settle_until, self._blind, self._free_steps = 0, -1, False, 0
+        self._seen_prev[:] = False
 
     # -- estimators ---------------------------------------------------------------------------
     def _make_estimators(self) -> None:
@@ -237,8 +255,9 @@ class LiveEngine(LoopMixin):
         self._speed = self._force = self._friction = None
         if "speed" in self.what:
             # the offline tuning for the same sensors (production: the ABS mode, docs/speed_abs.md)
-            self._speed = SpeedEstimator(self.vehicle, speed_config_for_log(
-                None, self.vehicle, c.compensate), dt=self.dt, has_ax="ax" in self._col)
+            self._speed_cfg = speed_config_for_log(None, self.vehicle, c.compensate)
+            self._speed = SpeedEstimator(self.vehicle, self._speed_cfg, dt=self.dt,
+                                         has_ax="ax" in self._col)
         if "forces" in self.what:
             cfg = dataclasses.replace(FORCE_DEFAULT, compensate_attitude=True,
                                       learn_offsets=True) if c.compensate else FORCE_DEFAULT
@@ -268,6 +287,37 @@ class LiveEngine(LoopMixin):
         self._kappa_held[fresh] = sp.kappa[fresh]
         self._kappa_sd_held[fresh] = sp.kappa_sd[fresh]
         return self._kappa_held, self._kappa_sd_held
+
+    def _wheel_msgs_of(self) -> list:
+        return [self._msg_index[self.decoder.message_of[f"omega_{w}"]] for w in WHEELS
+                if f"omega_{w}" in self._col]
+
+    def _after_silence(self, k: int, stale: np.ndarray, seen: np.ndarray) -> None:
+        """After a silence of the dead-reckoning input (docs/live.md, "After a silence"): the
+        held speed is out of date by what the car did meanwhile, and under braking the wheels
+        (all slipping) cannot tell it: it would come back valid and wrong. So every family
+        settles for SETTLE_S once the frames are back, and the speed stays not valid
+        ("blind") until the wheels have rolled free (brake and drive torques below
+        FREE_TORQUE_NM) for SETTLE_S; the speed estimator then restarts from them."""
+        back = self._stale_prev & ~stale & self._seen_prev    # not the first frame
+        self._seen_prev = seen
+        if back[self._dr_msgs].any():
+            self._blind, self._free_steps = self._speed is not None, 0
+            self._settle_until = k + int(round(SETTLE_S / self.dt))
+        if not self._blind:
+            return
+        v = self.values
+        tq = [v[self._col[c]] for c in (*wheel_channels("brake_torque"),
+                                        *wheel_channels("drive_torque")) if c in self._col]
+        free = not stale.any() and all(abs(x) < FREE_TORQUE_NM for x in tq)
+        self._free_steps = self._free_steps + 1 if free else 0
+        if self._free_steps >= int(round(SETTLE_S / self.dt)):
+            self._speed = SpeedEstimator(self.vehicle, self._speed_cfg, dt=self.dt,
+                                         has_ax="ax" in self._col)
+            self._wheel_frames_seen[:] = -1
+            self._blind = False
+            self.restarts += 1
+            self._settle_until = k + int(round(SETTLE_S / self.dt))
 
     # -- timeouts -----------------------------------------------------------------------------
     def timeouts(self) -> np.ndarray:
@@ -400,6 +450,7 @@ class LiveEngine(LoopMixin):
             self.gaps.update(self.messages[i] for i in np.flatnonzero(stale & seen))
             for i in np.flatnonzero(stale & ~self._stale_prev & seen):
                 self.stale_events[self.messages[i]] += 1
+        self._after_silence(k, stale, seen)
         self._stale_prev = stale
         x = self._pad
         n_in = len(self.columns)
@@ -440,6 +491,10 @@ class LiveEngine(LoopMixin):
         for i, f in enumerate(self.what):
             if not reasons[f] and not est_ok[f]:
                 reasons[f] = "estimator: input missing or starting"
+            if not reasons[f] and self._blind and f != "forces":
+                reasons[f] = "speed not observable since a silence: waiting for free wheels"
+            if not reasons[f] and k < self._settle_until:
+                reasons[f] = "settling after a silence"
             row[j + i] = not reasons[f]
             self._reasons[f].append(reasons[f])
         done = time.perf_counter()
@@ -531,6 +586,7 @@ class LiveEngine(LoopMixin):
             "stale_events": dict(self.stale_events), "stale_steps": dict(self.gaps),
             "overruns": self.overruns, "max_late_s": self.max_late_s,
             "phase_offset_s": self.offset, "phase_shifts": self.phase_shifts,
+            "speed_restarts": self.restarts,
             "latency_s": pct(lat), "compute_s": pct(comp),
             "timeouts_s": dict(zip(self.messages, map(float, self.timeouts()), strict=True)),
             "radius_scale": ([] if self._speed is None else
