@@ -53,3 +53,15 @@ def on_offline_grid(live, live_meta, off, off_meta, column: str) -> tuple[np.nda
     t_live = live["t"].to_numpy() + live_meta["live"]["replay"]["t0_log_s"]
     t_off = off["t"].to_numpy() + off_meta["source"]["t0_s"]
     return t_off, np.interp(t_off, t_live, live[column].to_numpy())
+
+
+@cache
+def offline_friction():
+    """The offline ``estimate --what friction`` of the log (its default method, ``oe``)."""
+    from contactpatch.io.loaders import load_log
+    from contactpatch.runner import EstimateOptions, run_estimators
+    from contactpatch.vehicle.params import load_vehicle
+
+    df, meta = load_log(LOG, MAP, rate_hz=200.0)
+    return run_estimators(df, meta, ["forces", "speed", "friction"], EstimateOptions(
+        vehicle=load_vehicle(), compensate=True))

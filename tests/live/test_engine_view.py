@@ -63,3 +63,52 @@ def test_phase_lock_moves_the_task_instants_just_after_the_wheel_speed_arrivals(
     eng._lead_times = list(rng.uniform(0, 1, 200))
     eng._lock_phase()
     assert eng.phase_shifts == 1
+
+
+def test_an_oserror_from_recv_is_a_live_error_not_a_traceback():
+    """An unplugged USB adapter makes some python-can backends raise a plain OSError from
+    recv (not a can.CanError): it must stop the run as a LiveError (exit 2)."""
+    import pytest
+
+    from contactpatch.live.engine import LiveConfig, LiveEngine, LiveError
+
+    class Unplugged:
+        def recv(self, timeout=None):
+            raise OSError(19, "No such device")
+
+    for clock in ("wall", "bus"):
+        eng = LiveEngine(decoder(), config=LiveConfig(compensate=True, clock=clock))
+        with pytest.raises(LiveError, match="bus error.*No such device"):
+            eng.run(Unplugged(), duration=0.1)
+
+
+def test_timeout_factor_must_be_finite_and_at_least_one():
+    """nan turned staleness off (every comparison false), 0 or -1 made everything stale."""
+    import pytest
+
+    from contactpatch.errors import InputError
+    from contactpatch.live.engine import LiveConfig, LiveEngine
+
+    for bad in (float("nan"), float("inf"), 0.0, -1.0, 0.5):
+        with pytest.raises(InputError, match="--timeout-factor"):
+            LiveEngine(decoder(), config=LiveConfig(timeout_factor=bad))
+
+
+def test_no_nan_in_any_output_column_before_the_first_frames():
+    """Row 0 once held NaN in every input column (no frame yet): inputs without a frame yet
+    are 0, the reason column says why."""
+    from contactpatch.live.engine import LiveConfig, LiveEngine
+
+    blocks = []
+    eng = LiveEngine(decoder(), config=LiveConfig(compensate=True), sink=blocks.append)
+    frames = list(can.LogReader(str(LOG)))[:80]
+    eng.step(0, 0.0)                # before any frame
+    for k, m in enumerate(frames, start=1):
+        eng.on_frame(m, m.timestamp - frames[0].timestamp, 0.0)
+        eng.step(k, 0.0)
+    eng.flush()
+    b = blocks[0]
+    num = [c for c in eng.names]
+    assert all(np.isfinite(np.asarray(b[c], float)).all() for c in num), \
+        [c for c in num if not np.isfinite(np.asarray(b[c], float)).all()]
+    assert "no frame of" in b["live_reason_speed"][0]

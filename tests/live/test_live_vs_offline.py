@@ -110,3 +110,32 @@ def test_live_metadata_carries_latency_and_summary(runs):
     assert s["latency_s"]["n"] == 2005 and 0 < s["latency_s"]["p50"] <= s["latency_s"]["p99"]
     assert s["steps"] == len(live) and meta["sample_rate_hz"] == 200.0
     assert meta["live"]["replay"]["sha256"] and meta["live"]["dbc"][0]["sha256"]
+
+
+def test_live_friction_family_is_valid_only_with_an_identified_peak(runs):
+    """``live_valid_friction`` once was hard-coded true: it must be 1 only on the steps where
+    some wheel has a peak, valid (status 2) or held (3)."""
+    live = runs[0]
+    st = live[[f"est_friction_valid_{w}" for w in ("fl", "fr", "rl", "rr")]].to_numpy()
+    has = np.isin(st, (2, 3)).any(axis=1)
+    valid = live["live_valid_friction"].to_numpy() == 1
+    assert not (valid & ~has).any()
+    fresh = live["live_reason_speed"].to_numpy() == ""
+    assert (valid == (has & fresh)).all()
+    none = ~has & fresh & (live["live_reason_forces"].to_numpy() == "")
+    reason = live["live_reason_friction"][none]
+    assert none.any() and (reason == "no friction peak identified").all()
+
+
+@pytest.mark.xfail(strict=True, reason="live friction runs FrictionPeakEstimator on its own "
+                   "event samples, not the offline default `oe` pipeline (no streaming face): "
+                   "measured, offline oe has no valid or held peak on any wheel of the sample "
+                   "log, live claims status 2 on FR, RL, RR (mu* up to 1.97 on RL)")
+def test_live_friction_peaks_agree_with_offline_oe_events(runs):
+    from _live_helpers import offline_friction
+
+    live = runs[0]
+    off = offline_friction()
+    for w in ("fl", "fr", "rl", "rr"):
+        c = f"est_friction_valid_{w}"
+        assert np.isin(live[c], (2, 3)).any() == np.isin(off[c], (2, 3)).any(), w

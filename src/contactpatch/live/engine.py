@@ -151,6 +151,9 @@ class LiveEngine(LoopMixin):
         self.config = c = config or LiveConfig()
         if c.clock not in ("wall", "bus"):
             raise InputError(f"--clock: wall or bus, got {c.clock!r}", channel="clock")
+        if not (math.isfinite(c.timeout_factor) and c.timeout_factor >= 1.0):
+            raise InputError("--timeout-factor must be a finite number of cycles >= 1, got "
+                             f"{c.timeout_factor}", channel="timeout-factor")
         if not (c.rate_hz > 0 and math.isfinite(c.rate_hz)):
             raise InputError(f"--rate must be a positive number of Hz, got {c.rate_hz}",
                              channel="rate")
@@ -458,10 +461,10 @@ class LiveEngine(LoopMixin):
         x[:n_in][stale[self._msg_of_col]] = np.nan
         row = self._block[self._r]
         row[0] = t
-        row[1:1 + n_in] = self.values
+        row[1:1 + n_in] = np.where(seen[self._msg_of_col], self.values, 0.0)  # never NaN
         row[1 + n_in:1 + n_in + len(ages)] = np.where(seen, ages, t)
         reasons = {f: self._reason(f, stale, ages) for f in self.what}
-        sp = fo = None
+        sp = fo = fr = None
         if self._speed is not None:
             u = x[self._ix_speed]
             sp = self._speed.step(u[0:4], u[4], u[5], u[6], u[7:11], u[11:15])
@@ -485,12 +488,14 @@ class LiveEngine(LoopMixin):
                                      x[self._ix_brake], sp.vx, ok)
             j = self._slot["friction"]
             row[j:j + 20] = fr.T.ravel()
+        # friction: valid only with an identified peak on some wheel (valid 2 or held 3)
         est_ok = {"speed": sp is not None and sp.valid, "forces": fo is not None and fo.valid,
-                  "friction": True}
+                  "friction": fr is not None and bool(np.isin(fr[:, 4], (2, 3)).any())}
         j = self._slot["valid"]
         for i, f in enumerate(self.what):
             if not reasons[f] and not est_ok[f]:
-                reasons[f] = "estimator: input missing or starting"
+                reasons[f] = "no friction peak identified" if f == "friction" else \
+                    "estimator: input missing or starting"
             if not reasons[f] and self._blind and f != "forces":
                 reasons[f] = "speed not observable since a silence: waiting for free wheels"
             if not reasons[f] and k < self._settle_until:

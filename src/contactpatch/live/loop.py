@@ -79,7 +79,7 @@ class LoopMixin:
                     continue
                 try:
                     msg = bus.recv(timeout=next_tick - now)
-                except can.CanError as exc:
+                except (can.CanError, OSError) as exc:   # an unplugged adapter: OSError
                     raise LiveError(f"bus error: {exc}", channel="interface") from None
                 if msg is None:
                     continue
@@ -108,7 +108,7 @@ class LoopMixin:
             while n_steps is None or k < n_steps:
                 try:
                     msg = bus.recv(timeout=0.05)
-                except can.CanError as exc:
+                except (can.CanError, OSError) as exc:   # an unplugged adapter: OSError
                     raise LiveError(f"bus error: {exc}", channel="interface") from None
                 now = time.perf_counter()
                 if msg is None:
