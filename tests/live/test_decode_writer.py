@@ -146,3 +146,32 @@ def test_interface_that_does_not_open_leaves_an_earlier_output_alone(tmp_path):
     with pytest.raises(LiveError, match="cannot open CAN interface"):
         run_live(decoder(), "no_such_iface", "can0", LiveConfig(), out=out, duration=1.0)
     assert out.read_bytes() == b"an earlier run"
+
+
+def test_writer_rolls_to_part_files_so_the_footer_rewrite_stays_bounded(tmp_path):
+    """The footer rewritten after each block lists every row group of its file: in one file
+    it grew with the run (~6 kB a block, n^2 bytes written in all). After ``roll_groups``
+    groups the output continues in ``<stem>.001.parquet``, ...: each part is complete and
+    readable, the footer stays bounded, and the parts together hold every row in order."""
+    from contactpatch.io.table import read_table
+    from contactpatch.live import writer as w
+
+    path = tmp_path / "run.parquet"
+    lw = w.LiveParquetWriter(path, {"live": {"x": 1}}, roll_groups=3)
+    sizes = []
+    for k in range(8):
+        lw.write({"t": k + np.arange(200) / 200.0, "x": np.full(200, float(k))})
+        raw = lw.path.read_bytes()
+        sizes.append(int.from_bytes(raw[-8:-4], "little"))
+        assert pq.ParquetFile(lw.path).metadata.num_rows == 200 * (k % 3 + 1)
+    lw.close({"live": {"summary": {"steps": 1600}}})
+    parts = [w.part_path(path, i) for i in range(3)]
+    assert lw.parts == parts and parts[2].name == "run.002.parquet"
+    assert [pq.ParquetFile(p).metadata.num_row_groups for p in parts] == [3, 3, 2]
+    assert max(sizes) == max(sizes[:3])     # bounded by a full part's footer
+    t = np.concatenate([read_table(p)[0]["t"].to_numpy() for p in parts])
+    np.testing.assert_array_equal(t, np.concatenate([k + np.arange(200) / 200.0
+                                                     for k in range(8)]))
+    meta = read_table(parts[-1])[1]
+    assert meta["live"]["summary"] == {"steps": 1600}
+    assert meta["live"]["parts"] == [p.name for p in parts]

@@ -135,7 +135,9 @@ def _live_cmd(
     for line in format_summary(summary):
         out.print(line)
     if out_file is not None:
-        out.print(f"wrote {out_file}")
+        parts = summary.get("parts", [])
+        out.print(f"wrote {out_file}" + (f" and {len(parts) - 1} more part file(s), the last "
+                                         f"{parts[-1]}" if parts else ""), markup=False)
     if summary["steps"] and not any(summary["frames"].values()):
         err.print("no mapped frame was received", markup=False)
         raise typer.Exit(2)

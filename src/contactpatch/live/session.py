@@ -211,6 +211,8 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
             final = dict(meta)
             final["live"] = {**meta["live"], "summary": summary or engine.summary()}
             writer.close(final)
+    if writer is not None and len(writer.parts) > 1:
+        summary["parts"] = [str(p) for p in writer.parts]
     if player is not None:
         summary["replay"] = {"sent": player.sent, "dropped": player.dropped,
                              "error": player.error}

@@ -28,7 +28,33 @@ import pyarrow.parquet as pq
 from contactpatch.errors import InputError
 from contactpatch.io.table import META_KEY, column_metadata
 
-__all__ = ["LiveParquetWriter"]
+__all__ = ["LiveParquetWriter", "ROLL_GROUPS", "part_path"]
+
+ROLL_GROUPS = 120
+"""[row groups] A part file holds at most this many (two minutes of 1 s blocks), then the
+output rolls to the next part: the footer rewritten after every block lists every row group
+of its file (about 6 kB more per block here), so one file for a whole drive would make that
+rewrite grow without bound (22 MB a second after an hour); with parts it stays under ~0.8 MB."""
+
+
+def part_path(path: Path, part: int) -> Path:
+    """The file of part ``part`` of the output ``path``: ``path`` itself for part 0, then
+    ``<stem>.001.parquet``, ``<stem>.002.parquet``, ...
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The output named by ``--out``.
+    part : int [-]
+        Part number, from 0.
+
+    Returns
+    -------
+    pathlib.Path
+        The part's file.
+    """
+    path = Path(path)
+    return path if part == 0 else path.with_name(f"{path.stem}.{part:03d}{path.suffix}")
 
 _MAGIC = b"PAR1"
 _KEY = META_KEY if isinstance(META_KEY, bytes) else META_KEY.encode()
@@ -214,22 +240,38 @@ class LiveParquetWriter:
         The output file (replaced).
     meta : dict
         contactpatch metadata written with the first block (``columns`` completed).
+    roll_groups : int [row groups]
+        Roll to the next part file (:func:`part_path`) after this many row groups.
     """
 
-    def __init__(self, path: Path, meta: dict):
+    def __init__(self, path: Path, meta: dict, roll_groups: int = ROLL_GROUPS):
         self._queue: queue.Queue | None = None
         self._thread: threading.Thread | None = None
         self.error: BaseException | None = None
-        self.path = Path(path)
+        self.base = self.path = Path(path)
+        self.parts = [self.path]
+        self.roll_groups = max(int(roll_groups), 1)
         self.meta = dict(meta)
+        self._head: list | None = None  # FileMetaData fields without rows and row groups
+        self._schema = None
+        self.blocks = 0
+        self._open()
+
+    def _open(self) -> None:
         self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o644)
         os.pwrite(self._fd, _MAGIC, 0)
         self._end = len(_MAGIC)         # end of the row-group data
-        self._head: list | None = None  # FileMetaData fields without rows and row groups
         self._groups: list[bytes] = []  # serialised RowGroup structs
         self._rows = 0
-        self._schema = None
-        self.blocks = 0
+
+    def _roll(self) -> None:
+        """Close this part (complete, with its footer) and continue in the next."""
+        os.fsync(self._fd)
+        os.close(self._fd)
+        self.path = part_path(self.base, len(self.parts))
+        self.parts.append(self.path)
+        self._open()
+        self._rewrite_footer()          # the new part is a valid empty table at once
 
     def _meta_bytes(self, meta: dict, names) -> bytes:
         meta = dict(meta)
@@ -276,6 +318,8 @@ class LiveParquetWriter:
             Columns of equal length.
         """
         table = pa.table(block)
+        if len(self._groups) >= self.roll_groups and table.num_rows:
+            self._roll()
         if self._schema is None:
             table = table.replace_schema_metadata(
                 {META_KEY: self._meta_bytes(self.meta, table.column_names)})
@@ -370,6 +414,9 @@ class LiveParquetWriter:
             self._queue.put(None)
             self._thread.join()
         if meta is not None:
+            if len(self.parts) > 1 and isinstance(meta.get("live"), dict):
+                meta = {**meta, "live": {**meta["live"],
+                                         "parts": [p.name for p in self.parts]}}
             self.set_meta(meta)
         os.fsync(self._fd)
         os.close(self._fd)
