@@ -17,6 +17,14 @@ wheels, 200 Hz task:
    wall-clock figures include the time the process waits for a core.
 3. **Scaled replay** at ``--speeds``: the same at 2x, 4x ... bus time per wall second, to
    find where overruns start (the frame rate is 401 x speed).
+4. **Largest sustainable frame rate, measured** (``--frame-rates``): the process pinned to one
+   core (``os.sched_setaffinity``), speed 1, 200 Hz task, wall clock; the log's 401 frames/s
+   plus extra frames (copies of the log's mapped frames, so each is decoded) at each rate,
+   served by an in-loop synthetic bus (a precomputed schedule; no sender thread competes for
+   the core, as a CAN adapter would not). A rate is sustained when at most 1 % of the steps
+   overrun and the frames are taken as they come (backlog at the end < 50 ms of frames). The
+   formula ``(1 - rate_hz * step_cpu) / (frame_cpu + recv_cpu)`` of (1) is printed beside it
+   as the CPU-only ceiling, not as the result.
 
     python benchmarks/bench_live.py                                  # 20 s CPU run, 30 s real time
     python benchmarks/bench_live.py --cpu-seconds 600 --realtime-seconds 600   # the 10-min run
@@ -129,6 +137,54 @@ def realtime(seconds: float, speed: float, out_dir: Path, rt: int = 0) -> dict:
             1e3 * s["phase_offset_s"]}
 
 
+class ScheduledBus:
+    """A bus whose frames arrive on a precomputed schedule of wall times (section 4)."""
+
+    def __init__(self, frames, extra_hz: float, seconds: float):
+        base = looped_frames(seconds)
+        n = int(extra_hz * seconds)
+        extra = [(i / extra_hz, base[i % len(base)][1]) for i in range(n)]
+        sched = sorted(base + extra, key=lambda x: x[0])
+        self.t = np.array([x[0] for x in sched])
+        # the log's Message objects, shared (each is taken before the next is due)
+        self.msgs = [m for _, m in sched]
+        self.i = 0
+        self.t0 = time.perf_counter()
+        self.wall0 = time.time()
+
+    def recv(self, timeout=None):
+        now = time.perf_counter() - self.t0
+        if self.i < len(self.t) and self.t[self.i] <= now:
+            m = self.msgs[self.i]
+            m.timestamp = self.wall0 + self.t[self.i]
+            self.i += 1
+            return m
+        wait = min(timeout or 0.0, (self.t[self.i] - now) if self.i < len(self.t) else 1.0)
+        if wait > 0:
+            time.sleep(wait)
+        return None
+
+    def backlog(self) -> int:
+        """Frames due by now and not yet taken."""
+        return int(np.searchsorted(self.t, time.perf_counter() - self.t0)) - self.i
+
+
+def frame_rate(extra_hz: float, seconds: float = 5.0) -> dict:
+    from contactpatch.live.decode import LiveDecoder
+    from contactpatch.live.engine import LiveConfig, LiveEngine
+
+    eng = LiveEngine(LiveDecoder(None, MAP), config=LiveConfig(compensate=True))
+    bus = ScheduledBus(None, extra_hz, seconds)
+    eng.run(bus, duration=seconds, t0=bus.t0)
+    s = eng.summary()
+    lat = np.concatenate(eng.latencies) * 1e3 if eng.latencies else np.zeros(1)
+    total = 401.0 + extra_hz
+    ok = s["overruns"] <= 0.01 * s["steps"] and bus.backlog() < 0.05 * total
+    return {"frames_per_s": total, "overruns": s["overruns"], "steps": s["steps"],
+            "backlog": bus.backlog(), "lat_p50_ms": float(np.percentile(lat, 50)),
+            "lat_p99_ms": float(np.percentile(lat, 99)), "sustained": ok}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cpu-seconds", type=float, default=20.0)
@@ -136,14 +192,34 @@ def main() -> None:
     ap.add_argument("--speeds", default="2,4,8", help="scaled replays (each 5 s of wall time)")
     ap.add_argument("--rt-priority", type=int, default=0, help="also run each real-time "
                     "measurement under SCHED_FIFO at this priority (root)")
+    ap.add_argument("--frame-rates", default="0,4000,16000,32000,64000,96000,128000",
+                    help="extra frames/s of section 4 (each 5 s, pinned to one core)")
+    ap.add_argument("--only-frame-rate", action="store_true", help="run section 4 only")
     args = ap.parse_args()
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+        print(f"pinned to core {sorted(os.sched_getaffinity(0))}")
+    print("frames/s  overruns/steps  backlog  latency p50/p99 [ms]  sustained")
+    best = 0.0
+    for x in [float(v) for v in args.frame_rates.split(",") if v]:
+        r = frame_rate(x)
+        print(f"{r['frames_per_s']:8.0f}  {r['overruns']:5d}/{r['steps']:<6d}  "
+              f"{r['backlog']:7d}  {r['lat_p50_ms']:.2f}/{r['lat_p99_ms']:.2f}  "
+              f"{r['sustained']}  (load {os.getloadavg()[0]:.1f})", flush=True)
+        if r["sustained"]:
+            best = max(best, r["frames_per_s"])
+        else:
+            break
+    print(f"largest sustained frame rate measured on one core: {best:.0f} frames/s")
+    if args.only_frame_rate:
+        return
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     c = cpu_cost(args.cpu_seconds)
     print(f"CPU, engine driven in bus time over {c['bus_s']:g} s ({c['frames']} frames, "
           f"{c['steps']} steps): {c['cpu_s']:.2f} s = {100 * c['core_fraction']:.1f} % of one "
           f"core; per frame {c['frame_cpu_us']:.1f} us, per step {c['step_cpu_us']:.0f} us, "
           f"python-can recv (virtual) {c['recv_cpu_us']:.1f} us; "
-          f"largest sustainable frame rate on one core at 200 Hz: "
+          f"CPU-only ceiling (formula, not a measurement) at 200 Hz: "
           f"{c['max_frames_per_s']:.0f} frames/s")
     with tempfile.TemporaryDirectory() as tmp:
         prios = [0] + ([args.rt_priority] if args.rt_priority else [])
