@@ -43,8 +43,17 @@ def test_live_view_renders_the_engine_state():
     Console(file=buf, width=160).print(view._render())
     text = buf.getvalue()
     for needle in ("speed [km/h]", "slip kappa [%]", "Fx [kN]", "friction status",
-                   "ESC_WheelSpeeds", "overruns"):
+                   "ESC_WheelSpeeds", "overruns", "lambda* (2 sd)", "mu* (2 sd)", "missing 0"):
         assert needle in text, text
+    # no wheel has a peak yet: no fill value dressed as an interval ("0.00+-2.00")
+    assert "+-" not in text, text
+    # a wheel with a held peak shows its interval, lambda* and mu*
+    from contactpatch.cli._live_view import peak_cells
+
+    row = {**eng.last_row, "est_friction_valid_rl": 3, "est_slip_peak_rl": 0.12,
+           "est_slip_peak_rl_sd": 0.01, "est_mu_peak_rl": 0.95, "est_mu_peak_rl_sd": 0.02}
+    assert peak_cells(row, "est_slip_peak")[2] == "0.120+-0.020"
+    assert peak_cells(row, "est_mu_peak") == ["-", "-", "0.950+-0.040", "-"]
 
 
 def test_phase_lock_moves_the_task_instants_just_after_the_wheel_speed_arrivals():

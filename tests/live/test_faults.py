@@ -24,6 +24,9 @@ def test_wheel_speed_loss_is_flagged_with_the_reason_and_recovers(tmp_path):
     assert not bad[after].any()
     assert not bad[(t > 1.0) & (t < 1.99 + 0.030)].any()
     assert summary["stale_events"] == {"ESC_WheelSpeeds": 1}
+    # the view's and summary's count of missing frames: the holes in the sequence
+    assert summary["missing_frames"]["ESC_WheelSpeeds"] == summary["replay"]["dropped"] == 30
+    assert sum(summary["missing_frames"].values()) == 30
     assert np.isfinite(live["est_vx"]).all()
 
 

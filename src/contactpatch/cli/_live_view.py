@@ -12,6 +12,30 @@ REFRESH_HZ = 10.0
 """[Hz] Largest refresh rate of the view."""
 
 
+def peak_cells(row: dict, stem: str) -> list[str]:
+    """Per wheel ``value+-2sd`` of a friction-peak column, only where a peak is identified
+    (status 2 valid or 3 held); "-" otherwise (the fill value is no estimate).
+
+    Parameters
+    ----------
+    row : dict
+        The engine's last row.
+    stem : str
+        ``est_slip_peak`` (lambda* [-]) or ``est_mu_peak`` (mu* [-]).
+
+    Returns
+    -------
+    list of str
+        FL FR RL RR cells.
+    """
+    cells = []
+    for w in ("fl", "fr", "rl", "rr"):
+        st = row.get(f"est_friction_valid_{w}", 0)
+        cells.append(f"{row[f'{stem}_{w}']:.3f}+-{2 * row[f'{stem}_{w}_sd']:.3f}"
+                     if st in (2, 3) and f"{stem}_{w}" in row else "-")
+    return cells
+
+
 class LiveView:
     """Speed, slip per wheel, forces, friction-peak status, input rates, stale messages.
 
@@ -78,9 +102,8 @@ class LiveView:
             names = {0: "none", 1: "init", 2: "valid", 3: "held", 4: "no peak", 5: "implaus."}
             add("friction status", *wheels("est_friction_valid",
                                                  lambda v: names.get(int(v), str(v))))
-            mu = [f"{row[f'est_mu_peak_{w}']:.2f}+-{2 * row[f'est_mu_peak_{w}_sd']:.2f}"
-                  for w in ("fl", "fr", "rl", "rr")]
-            add("mu* (2 sd)", *mu)
+            add("lambda* (2 sd)", *peak_cells(row, "est_slip_peak"))
+            add("mu* (2 sd)", *peak_cells(row, "est_mu_peak"))
         if e is not None:
             dur = max(e.steps * e.dt, 1e-9)
             for name, n in zip(e.messages, e.frames, strict=True):
@@ -88,7 +111,7 @@ class LiveView:
                 tmo = e._tmo[e.messages.index(name)] if e._tmo is not None else float("nan")
                 flag = "  LATE" if age > tmo else ""
                 add(f"{name}", f"{n / dur:.0f} Hz", f"age {1000 * age:.0f} ms{flag}",
-                          "", "")
+                    f"missing {int(e.missing[e.messages.index(name)])}", "")
             for f in e.what:
                 reason = row.get(f"live_reason_{f}", "")
                 if reason:

@@ -31,14 +31,17 @@ def format_summary(s: dict) -> list[str]:
         return "-" if x is None else f"{1000.0 * x:.2f} ms"
     lat, comp = s["latency_s"], s["compute_s"]
     lines = [f"{s['steps']} task steps at {s['rate_hz']:g} Hz ({s['duration_s']:.2f} s of bus "
-             f"time{', interrupted' if s.get('interrupted') else ''}); overruns "
-             f"{s['overruns']}, latest start {ms(s['max_late_s'])} late",
+             f"time{', interrupted' if s.get('interrupted') else ''}); "
+             + ("overruns n/a (bus clock: the frames set the instants)"
+                if s.get("clock") == "bus" else
+                f"overruns {s['overruns']}, latest start {ms(s['max_late_s'])} late"),
              f"latency frame arrival -> estimate: p50 {ms(lat['p50'])}, p99 {ms(lat['p99'])}, "
              f"max {ms(lat['max'])} ({lat['n']} frames); step computation p50 "
              f"{ms(comp['p50'])}, p99 {ms(comp['p99'])}"]
     for m, rate in s["rates_hz"].items():
         gaps = s["stale_events"].get(m, 0)
-        lines.append(f"  {m}: {s['frames'][m]} frames, {rate:.1f} Hz, timeout "
+        lines.append(f"  {m}: {s['frames'][m]} frames ({s['missing_frames'][m]} missing), "
+                     f"{rate:.1f} Hz, timeout "
                      f"{1000 * s['timeouts_s'][m]:.0f} ms, {gaps} gap(s)"
                      + (f" ({s['stale_steps'][m]} steps stale)" if gaps else ""))
     if s["unmapped_frames"] or s["error_frames"]:

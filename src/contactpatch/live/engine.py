@@ -197,6 +197,7 @@ class LiveEngine(LoopMixin):
         self._last = np.full(len(self.messages), -np.inf)   # bus time of the last frame
         self._periods = [[] for _ in self.messages]
         self.frames = np.zeros(len(self.messages), np.int64)
+        self.missing = np.zeros(len(self.messages), np.int64)
         self.frames_unmapped: Counter = Counter()
         self.error_frames = 0
         self.overruns = 0
@@ -247,6 +248,7 @@ class LiveEngine(LoopMixin):
         self._r, self.steps, self.compute = 0, 0, []
         self._reasons = {f: [] for f in self.what}
         self.gaps.clear()
+        self.missing[:] = 0
         self.stale_events.clear()
         self._stale_prev[:] = False
         self.restarts, self._settle_until, self._blind, self._free_steps = 0, -1, False, 0
@@ -364,8 +366,14 @@ class LiveEngine(LoopMixin):
                 self.frames_unmapped[msg.arbitration_id] += 1
             return
         i = self._msg_index[dec.name]
-        if self.frames[i] and len(self._periods[i]) < 50:
-            self._periods[i].append(t_bus - self._last[i])
+        if self.frames[i]:
+            gap = t_bus - self._last[i]
+            if len(self._periods[i]) < 50:
+                self._periods[i].append(gap)
+            cyc = self._cycle[i] if self._cycle[i] > 0 else self._tmo[i] / \
+                self.config.timeout_factor if self._tmo is not None else 0.0
+            if cyc > 0:
+                self.missing[i] += max(int(round(gap / cyc)) - 1, 0)
         self.frames[i] += 1
         self._last[i] = t_bus
         if i == self._lead and len(self._lead_times) < 400:
@@ -556,44 +564,3 @@ class LiveEngine(LoopMixin):
         self._r = 0
         if self.sink is not None:
             self.sink(block)
-
-    def summary(self) -> dict:
-        """Rates, gaps, overruns and latencies so far.
-
-        Returns
-        -------
-        dict
-            ``steps``, ``duration_s`` [s bus time], ``rates_hz`` per message [Hz],
-            ``frames``, ``unmapped_frames``, ``error_frames``, ``stale_events`` and
-            ``stale_steps`` per message, ``overruns``, ``max_late_s`` [s],
-            ``latency_s`` (``p50``, ``p99``, ``max``; frame arrival to estimate),
-            ``compute_s`` (the same of one step's computation), ``timeouts_s``,
-            ``radius_scale`` (the speed estimator's wheel-radius calibration, FL FR RL RR [-];
-            empty without the speed family).
-        """
-        dur = self.steps * self.dt
-        lat = np.concatenate(self.latencies) if self.latencies else np.zeros(0)
-        comp = np.asarray(self.compute)
-
-        def pct(a):
-            if a.size == 0:
-                return {"p50": None, "p99": None, "max": None, "n": 0}
-            return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
-                    "max": float(a.max()), "n": int(a.size)}
-        return {
-            "steps": self.steps, "rate_hz": self.config.rate_hz, "duration_s": dur,
-            "speed": self.config.speed, "what": self.what, "interrupted": self.interrupted,
-            "frames": {m: int(n) for m, n in zip(self.messages, self.frames, strict=True)},
-            "rates_hz": {m: (float(n) / dur if dur > 0 else 0.0)
-                         for m, n in zip(self.messages, self.frames, strict=True)},
-            "unmapped_frames": int(sum(self.frames_unmapped.values())),
-            "error_frames": self.error_frames,
-            "stale_events": dict(self.stale_events), "stale_steps": dict(self.gaps),
-            "overruns": self.overruns, "max_late_s": self.max_late_s,
-            "phase_offset_s": self.offset, "phase_shifts": self.phase_shifts,
-            "speed_restarts": self.restarts,
-            "latency_s": pct(lat), "compute_s": pct(comp),
-            "timeouts_s": dict(zip(self.messages, map(float, self.timeouts()), strict=True)),
-            "radius_scale": ([] if self._speed is None else
-                             (self._speed.radius / self.vehicle.rw).tolist()),
-        }

@@ -164,3 +164,48 @@ class LoopMixin:
         return (f"no frame of the mapped messages {want} within {self.config.no_match_s:g} s "
                 f"({got}): does the DBC match the bus, and is it the right channel?")
 
+    def summary(self) -> dict:
+        """Rates, gaps, overruns and latencies so far.
+
+        Returns
+        -------
+        dict
+            ``steps``, ``duration_s`` [s bus time], ``rates_hz`` per message [Hz],
+            ``frames``, ``unmapped_frames``, ``error_frames``, ``stale_events`` and
+            ``stale_steps`` per message, ``overruns``, ``max_late_s`` [s],
+            ``latency_s`` (``p50``, ``p99``, ``max``; frame arrival to estimate),
+            ``compute_s`` (the same of one step's computation), ``timeouts_s``,
+            ``missing_frames`` per message (holes in its sequence: each gap between two
+            frames counts its whole cycles less one), ``speed_restarts``,
+            ``radius_scale`` (the speed estimator's wheel-radius calibration, FL FR RL RR [-];
+            empty without the speed family).
+        """
+        dur = self.steps * self.dt
+        lat = np.concatenate(self.latencies) if self.latencies else np.zeros(0)
+        comp = np.asarray(self.compute)
+
+        def pct(a):
+            if a.size == 0:
+                return {"p50": None, "p99": None, "max": None, "n": 0}
+            return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
+                    "max": float(a.max()), "n": int(a.size)}
+        return {
+            "steps": self.steps, "rate_hz": self.config.rate_hz, "duration_s": dur,
+            "speed": self.config.speed, "clock": self.config.clock, "what": self.what,
+            "interrupted": self.interrupted,
+            "frames": {m: int(n) for m, n in zip(self.messages, self.frames, strict=True)},
+            "rates_hz": {m: (float(n) / dur if dur > 0 else 0.0)
+                         for m, n in zip(self.messages, self.frames, strict=True)},
+            "unmapped_frames": int(sum(self.frames_unmapped.values())),
+            "error_frames": self.error_frames,
+            "missing_frames": {m: int(n) for m, n in zip(self.messages, self.missing,
+                                                         strict=True)},
+            "stale_events": dict(self.stale_events), "stale_steps": dict(self.gaps),
+            "overruns": self.overruns, "max_late_s": self.max_late_s,
+            "phase_offset_s": self.offset, "phase_shifts": self.phase_shifts,
+            "speed_restarts": self.restarts,
+            "latency_s": pct(lat), "compute_s": pct(comp),
+            "timeouts_s": dict(zip(self.messages, map(float, self.timeouts()), strict=True)),
+            "radius_scale": ([] if self._speed is None else
+                             (self._speed.radius / self.vehicle.rw).tolist()),
+        }
