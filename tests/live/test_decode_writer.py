@@ -4,6 +4,7 @@ writer's footer codec."""
 from __future__ import annotations
 
 import io
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -175,3 +176,25 @@ def test_writer_rolls_to_part_files_so_the_footer_rewrite_stays_bounded(tmp_path
     meta = read_table(parts[-1])[1]
     assert meta["live"]["summary"] == {"steps": 1600}
     assert meta["live"]["parts"] == [p.name for p in parts]
+
+
+def test_the_final_name_is_never_a_partial_file(tmp_path):
+    """The file is built under a temporary name and renamed once it holds a footer: until
+    then an earlier output keeps its name and content; a writer closed before any block
+    leaves no file; a device is refused rather than replaced."""
+    from contactpatch.errors import InputError
+    from contactpatch.live.writer import LiveParquetWriter
+
+    path = tmp_path / "keep.parquet"
+    path.write_bytes(b"earlier")
+    lw = LiveParquetWriter(path, {"live": {}})
+    assert path.read_bytes() == b"earlier"          # the 4-byte 'PAR1' is elsewhere
+    lw.write({"t": np.zeros(0)})
+    assert pq.ParquetFile(path).metadata.num_rows == 0
+    lw.close()
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.parquet"]
+    other = tmp_path / "never.parquet"
+    LiveParquetWriter(other, {}).close()
+    assert list(tmp_path.iterdir()) == [path]
+    with pytest.raises(InputError, match="not a regular file"):
+        LiveParquetWriter(Path("/dev/null"), {})

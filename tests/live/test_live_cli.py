@@ -63,7 +63,7 @@ def test_parquet_readable_while_written_and_after_kill_9(tmp_path):
         groups = 0
         while groups < 3 and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
-            if out_file.exists() and out_file.stat().st_size > 8:
+            if out_file.exists():       # no size guard: never a partial file
                 groups = pq.ParquetFile(out_file).metadata.num_row_groups   # never fails
                 reads += 1
         assert groups >= 3, proc.stderr.read() if proc.poll() is not None else "too slow"
@@ -100,3 +100,40 @@ def test_replay_of_an_mdf_file_of_signals_says_why_it_has_no_frames():
                               "--interface", "virtual", "--channel", "mdf"])
     assert code == 2 and "decoded signals" in err and "CAN_DataFrame" in err, (out, err)
     assert "Traceback" not in out + err
+
+
+def test_ctrl_c_ends_live_with_exit_0_the_summary_and_a_closed_file(tmp_path):
+    """SIGINT (Ctrl-C) mid-run: exit 0, the summary printed (interrupted), the file closed
+    with the run's summary in its metadata."""
+    from contactpatch.io.table import read_table
+
+    out_file = tmp_path / "int.parquet"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "from contactpatch.cli import main; main()", "live",
+         "--channel-map", str(MAP), "--replay", str(LOG), "--interface", "virtual",
+         "--channel", "sigint", "--out", str(out_file), "--no-view"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+            if out_file.exists() and pq.ParquetFile(out_file).metadata.num_row_groups >= 1:
+                break
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, (out, err)
+    assert "interrupted" in out and "Traceback" not in out + err
+    df, meta = read_table(out_file)
+    s = meta["live"]["summary"]
+    assert s["interrupted"] is True and s["steps"] == len(df) >= 200
+
+
+def test_replay_checks_its_speed_before_opening_the_bus():
+    code, out, err = run_cli(["replay", LOG, "--interface", "no_such_iface", "--channel", "x",
+                              "--speed", "0"])
+    assert code == 2 and "--speed must be a positive" in err, (out, err)
+    assert "cannot open CAN interface" not in err and "Traceback" not in out + err

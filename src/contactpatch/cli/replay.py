@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from contactpatch.cli._common import out
+from contactpatch.errors import InputError
 
 __all__ = ["COMMANDS"]
 
@@ -25,6 +26,9 @@ def _replay_cmd(
     from contactpatch.live.replay import Replayer, read_frames
     from contactpatch.live.session import open_bus
 
+    if not (speed > 0 and speed < float("inf")):    # before any bus is opened
+        raise InputError(f"--speed must be a positive finite number, got {speed:g}",
+                         channel="speed")
     frames = read_frames(log)
     bus = open_bus(interface, channel)
     player = Replayer(bus, frames, speed=speed, loop=loop)
@@ -41,8 +45,6 @@ def _replay_cmd(
     out.print(f"replayed {player.sent} frames of {log} in {time.perf_counter() - t:.2f} s "
               f"(speed {speed:g}{', looped' if loop else ''})", markup=False)
     if player.error:
-        from contactpatch.errors import InputError
-
         raise InputError(player.error, channel="interface")
 
 

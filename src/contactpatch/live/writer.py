@@ -255,10 +255,18 @@ class LiveParquetWriter:
         self._head: list | None = None  # FileMetaData fields without rows and row groups
         self._schema = None
         self.blocks = 0
-        self._open()
+        if self.path.exists() and not self.path.is_file():
+            raise InputError("the output is not a regular file", file=self.path)
+        try:
+            self._open()
+        except OSError as exc:
+            raise InputError(f"cannot create the output: {exc}", file=self.path) from None
 
     def _open(self) -> None:
-        self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o644)
+        # written under a temporary name in the same folder, renamed over the final name once
+        # it holds a footer (:meth:`_placed`): the final name is never a partial file
+        self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        self._fd = os.open(self._tmp, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o644)
         os.pwrite(self._fd, _MAGIC, 0)
         self._end = len(_MAGIC)         # end of the row-group data
         self._groups: list[bytes] = []  # serialised RowGroup structs
@@ -349,7 +357,14 @@ class LiveParquetWriter:
         os.pwrite(self._fd, rg_bytes + footer, self._end)
         self._end += len(rg_bytes)
         os.ftruncate(self._fd, self._end + len(footer))
+        self._placed()
         self.blocks += 1
+
+    def _placed(self) -> None:
+        """The file under its temporary name is complete: give it the final name."""
+        if self._tmp is not None:
+            os.replace(self._tmp, self.path)
+            self._tmp = None
 
     def _footer(self) -> bytes:
         out = bytearray()
@@ -401,6 +416,7 @@ class LiveParquetWriter:
         footer = self._footer()
         os.pwrite(self._fd, footer, self._end)
         os.ftruncate(self._fd, self._end + len(footer))
+        self._placed()
 
     def close(self, meta: dict | None = None) -> None:
         """Write the final metadata (if given) and close the file.
@@ -420,5 +436,8 @@ class LiveParquetWriter:
             self.set_meta(meta)
         os.fsync(self._fd)
         os.close(self._fd)
+        if self._tmp is not None:       # nothing was ever complete: leave no file
+            os.unlink(self._tmp)
+            self._tmp = None
         if self.error is not None:
             raise InputError(f"writing the output failed: {self.error}", file=self.path)
