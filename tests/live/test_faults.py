@@ -115,3 +115,26 @@ def test_after_a_whole_bus_silence_no_estimate_comes_back_valid_and_wrong(tmp_pa
     tg, v = on_offline_grid(live, meta, off, off_meta, "est_vx")
     e = np.abs(v - off["est_vx"].to_numpy())
     assert e[tg > 3.2].min() > 10 * e[(tg > 1.0) & (tg < 2.0)].max()
+
+
+def test_after_a_silence_in_free_rolling_the_speed_is_valid_again_and_right(tmp_path):
+    """Every message lost 0.3-0.6 s, before the braking (from 1.1 s): the speed stays not
+    valid until the wheels have rolled free for SETTLE_S after the frames return, is valid
+    again within 1 s of the silence's end, and then agrees with offline within the band it
+    had before the silence (the estimator keeps its calibration: a restarted one was 0.46 m/s
+    off in the braking that followed)."""
+    from _live_helpers import offline, on_offline_grid
+
+    from contactpatch.live.engine import SETTLE_S
+
+    live, meta, summary = live_run(tmp_path, "free", drop=[(None, 0.3, 0.6)])
+    off, off_meta = offline()
+    t = live["t"].to_numpy() + meta["live"]["replay"]["t0_log_s"]
+    v = live["live_valid_speed"].to_numpy() == 1
+    assert not v[(t >= 0.3 + 0.03) & (t < 0.6 + SETTLE_S)].any()
+    back = t[(t > 0.6) & v][0]
+    assert back <= 0.6 + 1.0 and v[t >= back].all() and summary["speed_reacquired"] == 1
+    tg, a = on_offline_grid(live, meta, off, off_meta, "est_vx")
+    err = np.abs(a - off["est_vx"].to_numpy())
+    pre = err[(tg > 0.1) & (tg < 0.3)].max()
+    assert err[(tg >= back) & (tg < tg[-1] - 0.05)].max() <= pre, pre

@@ -74,8 +74,8 @@ DEFAULT_TIMEOUT_S = 0.1
 
 SETTLE_S = 0.25
 """[s] After a silence of the accelerometer's message every family stays not valid this long
-once it is back; the speed (and slip, friction) until the wheels have rolled free this long,
-when the speed estimator restarts from them (docs/live.md, "After a silence")."""
+once it is back; the speed (and slip, friction) until the wheels have rolled free this long
+(docs/live.md, "After a silence")."""
 
 FREE_TORQUE_NM = 50.0
 """[N m] Brake and drive torque below which a wheel rolls free (the friction events'
@@ -214,7 +214,7 @@ class LiveEngine(LoopMixin):
         self.gaps: Counter = Counter()      # message -> steps stale
         self._stale_prev = np.zeros(len(self.messages), bool)
         self.stale_events: Counter = Counter()
-        self.restarts = 0
+        self.reacquired = 0
         self._settle_until, self._blind, self._free_steps = -1, False, 0
         self._seen_prev = np.zeros(len(self.messages), bool)
         # the message whose silence leaves the speed unobservable: the accelerometer's (the
@@ -251,7 +251,7 @@ class LiveEngine(LoopMixin):
         self.missing[:] = 0
         self.stale_events.clear()
         self._stale_prev[:] = False
-        self.restarts, self._settle_until, self._blind, self._free_steps = 0, -1, False, 0
+        self.reacquired, self._settle_until, self._blind, self._free_steps = 0, -1, False, 0
         self._seen_prev[:] = False
 
     # -- estimators ---------------------------------------------------------------------------
@@ -260,9 +260,8 @@ class LiveEngine(LoopMixin):
         self._speed = self._force = self._friction = None
         if "speed" in self.what:
             # the offline tuning for the same sensors (production: the ABS mode, docs/speed_abs.md)
-            self._speed_cfg = speed_config_for_log(None, self.vehicle, c.compensate)
-            self._speed = SpeedEstimator(self.vehicle, self._speed_cfg, dt=self.dt,
-                                         has_ax="ax" in self._col)
+            self._speed = SpeedEstimator(self.vehicle, speed_config_for_log(
+                None, self.vehicle, c.compensate), dt=self.dt, has_ax="ax" in self._col)
         if "forces" in self.what:
             cfg = dataclasses.replace(FORCE_DEFAULT, compensate_attitude=True,
                                       learn_offsets=True) if c.compensate else FORCE_DEFAULT
@@ -303,7 +302,9 @@ class LiveEngine(LoopMixin):
         (all slipping) cannot tell it: it would come back valid and wrong. So every family
         settles for SETTLE_S once the frames are back, and the speed stays not valid
         ("blind") until the wheels have rolled free (brake and drive torques below
-        FREE_TORQUE_NM) for SETTLE_S; the speed estimator then restarts from them."""
+        FREE_TORQUE_NM) for SETTLE_S: the estimator, which kept its state and its learnt
+        calibration, has then re-acquired the speed from them (a fresh estimator would lose
+        that calibration: measured 0.46 m/s off offline in the braking that followed)."""
         back = self._stale_prev & ~stale & self._seen_prev    # not the first frame
         self._seen_prev = seen
         if back[self._dr_msgs].any():
@@ -317,11 +318,8 @@ class LiveEngine(LoopMixin):
         free = not stale.any() and all(abs(x) < FREE_TORQUE_NM for x in tq)
         self._free_steps = self._free_steps + 1 if free else 0
         if self._free_steps >= int(round(SETTLE_S / self.dt)):
-            self._speed = SpeedEstimator(self.vehicle, self._speed_cfg, dt=self.dt,
-                                         has_ax="ax" in self._col)
-            self._wheel_frames_seen[:] = -1
             self._blind = False
-            self.restarts += 1
+            self.reacquired += 1
             self._settle_until = k + int(round(SETTLE_S / self.dt))
 
     # -- timeouts -----------------------------------------------------------------------------

@@ -176,7 +176,8 @@ class LoopMixin:
             ``latency_s`` (``p50``, ``p99``, ``max``; frame arrival to estimate),
             ``compute_s`` (the same of one step's computation), ``timeouts_s``,
             ``missing_frames`` per message (holes in its sequence: each gap between two
-            frames counts its whole cycles less one), ``speed_restarts``,
+            frames counts its whole cycles less one), ``speed_reacquired`` (silences after which the
+            speed was valid again, on free wheels),
             ``radius_scale`` (the speed estimator's wheel-radius calibration, FL FR RL RR [-];
             empty without the speed family).
         """
@@ -203,7 +204,7 @@ class LoopMixin:
             "stale_events": dict(self.stale_events), "stale_steps": dict(self.gaps),
             "overruns": self.overruns, "max_late_s": self.max_late_s,
             "phase_offset_s": self.offset, "phase_shifts": self.phase_shifts,
-            "speed_restarts": self.restarts,
+            "speed_reacquired": self.reacquired,
             "latency_s": pct(lat), "compute_s": pct(comp),
             "timeouts_s": dict(zip(self.messages, map(float, self.timeouts()), strict=True)),
             "radius_scale": ([] if self._speed is None else
