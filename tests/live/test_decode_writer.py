@@ -198,3 +198,32 @@ def test_the_final_name_is_never_a_partial_file(tmp_path):
     assert list(tmp_path.iterdir()) == [path]
     with pytest.raises(InputError, match="not a regular file"):
         LiveParquetWriter(Path("/dev/null"), {})
+
+
+def test_a_write_failing_mid_run_stops_it_naming_the_file_with_the_summary(tmp_path,
+                                                                          monkeypatch):
+    """A full disk in the background writer (OSError 28 on the second block): the run
+    stops at the next block with an InputError naming the file (exit 2), not a traceback
+    at the end, and the summary so far goes with it."""
+    from _live_helpers import LOG
+
+    from contactpatch.errors import InputError
+    from contactpatch.live import writer as w
+    from contactpatch.live.engine import LiveConfig
+    from contactpatch.live.session import run_live
+
+    real, calls = w.LiveParquetWriter.write, []
+
+    def failing(self, block):
+        calls.append(1)
+        if len(calls) >= 3:         # the empty block, one second, then the disk is full
+            raise OSError(28, "No space left on device")
+        return real(self, block)
+    monkeypatch.setattr(w.LiveParquetWriter, "write", failing)
+    out = tmp_path / "full.parquet"
+    with pytest.raises(InputError, match="No space left") as info:
+        run_live(decoder(), "virtual", "test-full", LiveConfig(speed=10.0, clock="bus"),
+                 out=out, replay=LOG)
+    assert str(out) in str(info.value)
+    assert 400 <= info.value.summary["steps"] < 1001     # stopped early, at a block
+    assert pq.ParquetFile(out).metadata.num_rows == 200  # what was written stays readable

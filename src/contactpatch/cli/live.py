@@ -129,6 +129,11 @@ def _live_cmd(
         summary = run_live(decoder, interface, channel, config, load_vehicle(vehicle),
                            out_file, duration, replay, stop=stop, rt_priority=rt_priority,
                            **holder)
+    except InputError as exc:       # a bus or write error mid-run: the summary so far first
+        if getattr(exc, "summary", None):
+            for line in format_summary(exc.summary):
+                out.print(line, markup=False)
+        raise
     except KeyboardInterrupt:       # outside the task loop (which ends cleanly on Ctrl-C)
         err.print("interrupted", markup=False)
         raise typer.Exit(130) from None

@@ -19,6 +19,7 @@ import threading
 import time
 from pathlib import Path
 
+from contactpatch.errors import InputError
 from contactpatch.live.decode import LiveDecoder
 from contactpatch.live.engine import LiveConfig, LiveEngine, LiveError
 
@@ -171,6 +172,7 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
             raise
         engine.sink = writer.put
     player = None
+    failure = None
     # what is loaded by now stays: the collector's full passes skip it (they stalled the loop
     # by up to 0.37 s, once a few seconds, with numba, pandas and pyarrow loaded)
     frozen = gc.get_freeze_count()
@@ -193,8 +195,10 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
             summary = engine.run(bus, duration, stop, t0=t0)
         else:
             summary = engine.run(bus, duration, stop)
-    except LiveError:
+    except InputError as exc:       # the summary so far goes with the error (the CLI prints it)
         summary = None
+        failure = exc
+        exc.summary = engine.summary()
         raise
     finally:
         if player is not None:
@@ -210,7 +214,11 @@ def run_live(decoder: LiveDecoder, interface: str, channel: str, config: LiveCon
         if writer is not None:
             final = dict(meta)
             final["live"] = {**meta["live"], "summary": summary or engine.summary()}
-            writer.close(final)
+            try:
+                writer.close(final)
+            except InputError:
+                if failure is None or not writer.reported:
+                    raise
     if writer is not None and len(writer.parts) > 1:
         summary["parts"] = [str(p) for p in writer.parts]
     if player is not None:

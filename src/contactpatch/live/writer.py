@@ -248,6 +248,7 @@ class LiveParquetWriter:
         self._queue: queue.Queue | None = None
         self._thread: threading.Thread | None = None
         self.error: BaseException | None = None
+        self.reported = False           # the error was raised by put()
         self.base = self.path = Path(path)
         self.parts = [self.path]
         self.roll_groups = max(int(roll_groups), 1)
@@ -294,6 +295,11 @@ class LiveParquetWriter:
         block : dict of str to array_like [SI, per column]
             Columns of equal length.
         """
+        if self.error is not None:      # the background write failed: stop the run
+            if not self.reported:
+                self.reported = True
+                raise InputError(f"writing the output failed: {self.error}", file=self.path)
+            return
         if self._queue is None:
             self._queue = queue.Queue()
             self._thread = threading.Thread(target=self._drain, daemon=True,
