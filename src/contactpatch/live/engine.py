@@ -315,7 +315,9 @@ class LiveEngine(LoopMixin):
         v = self.values
         tq = [v[self._col[c]] for c in (*wheel_channels("brake_torque"),
                                         *wheel_channels("drive_torque")) if c in self._col]
-        free = not stale.any() and all(abs(x) < FREE_TORQUE_NM for x in tq)
+        # a message never seen (a torque the bus does not carry) does not hold it up
+        free = not (stale & seen).any() and all(abs(x) < FREE_TORQUE_NM for x in tq
+                                                if math.isfinite(x))
         self._free_steps = self._free_steps + 1 if free else 0
         if self._free_steps >= int(round(SETTLE_S / self.dt)):
             self._blind = False
