@@ -4,6 +4,7 @@ writer's footer codec."""
 from __future__ import annotations
 
 import io
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -146,3 +147,83 @@ def test_interface_that_does_not_open_leaves_an_earlier_output_alone(tmp_path):
     with pytest.raises(LiveError, match="cannot open CAN interface"):
         run_live(decoder(), "no_such_iface", "can0", LiveConfig(), out=out, duration=1.0)
     assert out.read_bytes() == b"an earlier run"
+
+
+def test_writer_rolls_to_part_files_so_the_footer_rewrite_stays_bounded(tmp_path):
+    """The footer rewritten after each block lists every row group of its file: in one file
+    it grew with the run (~6 kB a block, n^2 bytes written in all). After ``roll_groups``
+    groups the output continues in ``<stem>.001.parquet``, ...: each part is complete and
+    readable, the footer stays bounded, and the parts together hold every row in order."""
+    from contactpatch.io.table import read_table
+    from contactpatch.live import writer as w
+
+    path = tmp_path / "run.parquet"
+    lw = w.LiveParquetWriter(path, {"live": {"x": 1}}, roll_groups=3)
+    sizes = []
+    for k in range(8):
+        lw.write({"t": k + np.arange(200) / 200.0, "x": np.full(200, float(k))})
+        raw = lw.path.read_bytes()
+        sizes.append(int.from_bytes(raw[-8:-4], "little"))
+        assert pq.ParquetFile(lw.path).metadata.num_rows == 200 * (k % 3 + 1)
+    lw.close({"live": {"summary": {"steps": 1600}}})
+    parts = [w.part_path(path, i) for i in range(3)]
+    assert lw.parts == parts and parts[2].name == "run.002.parquet"
+    assert [pq.ParquetFile(p).metadata.num_row_groups for p in parts] == [3, 3, 2]
+    assert max(sizes) == max(sizes[:3])     # bounded by a full part's footer
+    t = np.concatenate([read_table(p)[0]["t"].to_numpy() for p in parts])
+    np.testing.assert_array_equal(t, np.concatenate([k + np.arange(200) / 200.0
+                                                     for k in range(8)]))
+    meta = read_table(parts[-1])[1]
+    assert meta["live"]["summary"] == {"steps": 1600}
+    assert meta["live"]["parts"] == [p.name for p in parts]
+
+
+def test_the_final_name_is_never_a_partial_file(tmp_path):
+    """The file is built under a temporary name and renamed once it holds a footer: until
+    then an earlier output keeps its name and content; a writer closed before any block
+    leaves no file; a device is refused rather than replaced."""
+    from contactpatch.errors import InputError
+    from contactpatch.live.writer import LiveParquetWriter
+
+    path = tmp_path / "keep.parquet"
+    path.write_bytes(b"earlier")
+    lw = LiveParquetWriter(path, {"live": {}})
+    assert path.read_bytes() == b"earlier"          # the 4-byte 'PAR1' is elsewhere
+    lw.write({"t": np.zeros(0)})
+    assert pq.ParquetFile(path).metadata.num_rows == 0
+    lw.close()
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.parquet"]
+    other = tmp_path / "never.parquet"
+    LiveParquetWriter(other, {}).close()
+    assert list(tmp_path.iterdir()) == [path]
+    with pytest.raises(InputError, match="not a regular file"):
+        LiveParquetWriter(Path("/dev/null"), {})
+
+
+def test_a_write_failing_mid_run_stops_it_naming_the_file_with_the_summary(tmp_path,
+                                                                          monkeypatch):
+    """A full disk in the background writer (OSError 28 on the second block): the run
+    stops at the next block with an InputError naming the file (exit 2), not a traceback
+    at the end, and the summary so far goes with it."""
+    from _live_helpers import LOG
+
+    from contactpatch.errors import InputError
+    from contactpatch.live import writer as w
+    from contactpatch.live.engine import LiveConfig
+    from contactpatch.live.session import run_live
+
+    real, calls = w.LiveParquetWriter.write, []
+
+    def failing(self, block):
+        calls.append(1)
+        if len(calls) >= 3:         # the empty block, one second, then the disk is full
+            raise OSError(28, "No space left on device")
+        return real(self, block)
+    monkeypatch.setattr(w.LiveParquetWriter, "write", failing)
+    out = tmp_path / "full.parquet"
+    with pytest.raises(InputError, match="No space left") as info:
+        run_live(decoder(), "virtual", "test-full", LiveConfig(speed=10.0, clock="bus"),
+                 out=out, replay=LOG)
+    assert str(out) in str(info.value)
+    assert 400 <= info.value.summary["steps"] < 1001     # stopped early, at a block
+    assert pq.ParquetFile(out).metadata.num_rows == 200  # what was written stays readable

@@ -31,14 +31,17 @@ def format_summary(s: dict) -> list[str]:
         return "-" if x is None else f"{1000.0 * x:.2f} ms"
     lat, comp = s["latency_s"], s["compute_s"]
     lines = [f"{s['steps']} task steps at {s['rate_hz']:g} Hz ({s['duration_s']:.2f} s of bus "
-             f"time{', interrupted' if s.get('interrupted') else ''}); overruns "
-             f"{s['overruns']}, latest start {ms(s['max_late_s'])} late",
+             f"time{', interrupted' if s.get('interrupted') else ''}); "
+             + ("overruns n/a (bus clock: the frames set the instants)"
+                if s.get("clock") == "bus" else
+                f"overruns {s['overruns']}, latest start {ms(s['max_late_s'])} late"),
              f"latency frame arrival -> estimate: p50 {ms(lat['p50'])}, p99 {ms(lat['p99'])}, "
              f"max {ms(lat['max'])} ({lat['n']} frames); step computation p50 "
              f"{ms(comp['p50'])}, p99 {ms(comp['p99'])}"]
     for m, rate in s["rates_hz"].items():
         gaps = s["stale_events"].get(m, 0)
-        lines.append(f"  {m}: {s['frames'][m]} frames, {rate:.1f} Hz, timeout "
+        lines.append(f"  {m}: {s['frames'][m]} frames ({s['missing_frames'][m]} missing), "
+                     f"{rate:.1f} Hz, timeout "
                      f"{1000 * s['timeouts_s'][m]:.0f} ms, {gaps} gap(s)"
                      + (f" ({s['stale_steps'][m]} steps stale)" if gaps else ""))
     if s["unmapped_frames"] or s["error_frames"]:
@@ -126,6 +129,11 @@ def _live_cmd(
         summary = run_live(decoder, interface, channel, config, load_vehicle(vehicle),
                            out_file, duration, replay, stop=stop, rt_priority=rt_priority,
                            **holder)
+    except InputError as exc:       # a bus or write error mid-run: the summary so far first
+        if getattr(exc, "summary", None):
+            for line in format_summary(exc.summary):
+                out.print(line, markup=False)
+        raise
     except KeyboardInterrupt:       # outside the task loop (which ends cleanly on Ctrl-C)
         err.print("interrupted", markup=False)
         raise typer.Exit(130) from None
@@ -135,7 +143,9 @@ def _live_cmd(
     for line in format_summary(summary):
         out.print(line)
     if out_file is not None:
-        out.print(f"wrote {out_file}")
+        parts = summary.get("parts", [])
+        out.print(f"wrote {out_file}" + (f" and {len(parts) - 1} more part file(s), the last "
+                                         f"{parts[-1]}" if parts else ""), markup=False)
     if summary["steps"] and not any(summary["frames"].values()):
         err.print("no mapped frame was received", markup=False)
         raise typer.Exit(2)

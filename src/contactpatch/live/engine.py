@@ -72,6 +72,15 @@ WARM_S = 1.2
 DEFAULT_TIMEOUT_S = 0.1
 """[s] Timeout of a message whose cycle is neither in the DBC nor measured yet."""
 
+SETTLE_S = 0.25
+"""[s] After a silence of the accelerometer's message every family stays not valid this long
+once it is back; the speed (and slip, friction) until the wheels have rolled free this long
+(docs/live.md, "After a silence")."""
+
+FREE_TORQUE_NM = 50.0
+"""[N m] Brake and drive torque below which a wheel rolls free (the friction events'
+``brake_on``): its speed is then the vehicle's."""
+
 _SPEED_IN = (*wheel_channels("omega"), "ax", "yaw_rate", "steer_angle",
              *wheel_channels("brake_torque"), *wheel_channels("drive_torque"))
 _FAMILY_NEEDS = {"speed": _SPEED_IN, "forces": tuple(FORCE_REQUIRED),
@@ -142,6 +151,9 @@ class LiveEngine(LoopMixin):
         self.config = c = config or LiveConfig()
         if c.clock not in ("wall", "bus"):
             raise InputError(f"--clock: wall or bus, got {c.clock!r}", channel="clock")
+        if not (math.isfinite(c.timeout_factor) and c.timeout_factor >= 1.0):
+            raise InputError("--timeout-factor must be a finite number of cycles >= 1, got "
+                             f"{c.timeout_factor}", channel="timeout-factor")
         if not (c.rate_hz > 0 and math.isfinite(c.rate_hz)):
             raise InputError(f"--rate must be a positive number of Hz, got {c.rate_hz}",
                              channel="rate")
@@ -185,6 +197,7 @@ class LiveEngine(LoopMixin):
         self._last = np.full(len(self.messages), -np.inf)   # bus time of the last frame
         self._periods = [[] for _ in self.messages]
         self.frames = np.zeros(len(self.messages), np.int64)
+        self.missing = np.zeros(len(self.messages), np.int64)
         self.frames_unmapped: Counter = Counter()
         self.error_frames = 0
         self.overruns = 0
@@ -201,6 +214,13 @@ class LiveEngine(LoopMixin):
         self.gaps: Counter = Counter()      # message -> steps stale
         self._stale_prev = np.zeros(len(self.messages), bool)
         self.stale_events: Counter = Counter()
+        self.reacquired = 0
+        self._settle_until, self._blind, self._free_steps = -1, False, 0
+        self._seen_prev = np.zeros(len(self.messages), bool)
+        # the message whose silence leaves the speed unobservable: the accelerometer's (the
+        # estimator dead-reckons through a wheel-speed gap with it), else the wheel speeds'
+        self._dr_msgs = [self._msg_of_col[self._col["ax"]]] if "ax" in self._col else \
+            sorted(set(self._wheel_msgs_of()))
         self._warm()
 
     def _warm(self) -> None:
@@ -228,8 +248,11 @@ class LiveEngine(LoopMixin):
         self._r, self.steps, self.compute = 0, 0, []
         self._reasons = {f: [] for f in self.what}
         self.gaps.clear()
+        self.missing[:] = 0
         self.stale_events.clear()
         self._stale_prev[:] = False
+        self.reacquired, self._settle_until, self._blind, self._free_steps = 0, -1, False, 0
+        self._seen_prev[:] = False
 
     # -- estimators ---------------------------------------------------------------------------
     def _make_estimators(self) -> None:
@@ -268,6 +291,38 @@ class LiveEngine(LoopMixin):
         self._kappa_held[fresh] = sp.kappa[fresh]
         self._kappa_sd_held[fresh] = sp.kappa_sd[fresh]
         return self._kappa_held, self._kappa_sd_held
+
+    def _wheel_msgs_of(self) -> list:
+        return [self._msg_index[self.decoder.message_of[f"omega_{w}"]] for w in WHEELS
+                if f"omega_{w}" in self._col]
+
+    def _after_silence(self, k: int, stale: np.ndarray, seen: np.ndarray) -> None:
+        """After a silence of the dead-reckoning input (docs/live.md, "After a silence"): the
+        held speed is out of date by what the car did meanwhile, and under braking the wheels
+        (all slipping) cannot tell it: it would come back valid and wrong. So every family
+        settles for SETTLE_S once the frames are back, and the speed stays not valid
+        ("blind") until the wheels have rolled free (brake and drive torques below
+        FREE_TORQUE_NM) for SETTLE_S: the estimator, which kept its state and its learnt
+        calibration, has then re-acquired the speed from them (a fresh estimator would lose
+        that calibration: measured 0.46 m/s off offline in the braking that followed)."""
+        back = self._stale_prev & ~stale & self._seen_prev    # not the first frame
+        self._seen_prev = seen
+        if back[self._dr_msgs].any():
+            self._blind, self._free_steps = self._speed is not None, 0
+            self._settle_until = k + int(round(SETTLE_S / self.dt))
+        if not self._blind:
+            return
+        v = self.values
+        tq = [v[self._col[c]] for c in (*wheel_channels("brake_torque"),
+                                        *wheel_channels("drive_torque")) if c in self._col]
+        # a message never seen (a torque the bus does not carry) does not hold it up
+        free = not (stale & seen).any() and all(abs(x) < FREE_TORQUE_NM for x in tq
+                                                if math.isfinite(x))
+        self._free_steps = self._free_steps + 1 if free else 0
+        if self._free_steps >= int(round(SETTLE_S / self.dt)):
+            self._blind = False
+            self.reacquired += 1
+            self._settle_until = k + int(round(SETTLE_S / self.dt))
 
     # -- timeouts -----------------------------------------------------------------------------
     def timeouts(self) -> np.ndarray:
@@ -311,8 +366,14 @@ class LiveEngine(LoopMixin):
                 self.frames_unmapped[msg.arbitration_id] += 1
             return
         i = self._msg_index[dec.name]
-        if self.frames[i] and len(self._periods[i]) < 50:
-            self._periods[i].append(t_bus - self._last[i])
+        if self.frames[i]:
+            gap = t_bus - self._last[i]
+            if len(self._periods[i]) < 50:
+                self._periods[i].append(gap)
+            cyc = self._cycle[i] if self._cycle[i] > 0 else self._tmo[i] / \
+                self.config.timeout_factor if self._tmo is not None else 0.0
+            if cyc > 0:
+                self.missing[i] += max(int(round(gap / cyc)) - 1, 0)
         self.frames[i] += 1
         self._last[i] = t_bus
         if i == self._lead and len(self._lead_times) < 400:
@@ -400,6 +461,7 @@ class LiveEngine(LoopMixin):
             self.gaps.update(self.messages[i] for i in np.flatnonzero(stale & seen))
             for i in np.flatnonzero(stale & ~self._stale_prev & seen):
                 self.stale_events[self.messages[i]] += 1
+        self._after_silence(k, stale, seen)
         self._stale_prev = stale
         x = self._pad
         n_in = len(self.columns)
@@ -407,10 +469,10 @@ class LiveEngine(LoopMixin):
         x[:n_in][stale[self._msg_of_col]] = np.nan
         row = self._block[self._r]
         row[0] = t
-        row[1:1 + n_in] = self.values
+        row[1:1 + n_in] = np.where(seen[self._msg_of_col], self.values, 0.0)  # never NaN
         row[1 + n_in:1 + n_in + len(ages)] = np.where(seen, ages, t)
         reasons = {f: self._reason(f, stale, ages) for f in self.what}
-        sp = fo = None
+        sp = fo = fr = None
         if self._speed is not None:
             u = x[self._ix_speed]
             sp = self._speed.step(u[0:4], u[4], u[5], u[6], u[7:11], u[11:15])
@@ -434,12 +496,18 @@ class LiveEngine(LoopMixin):
                                      x[self._ix_brake], sp.vx, ok)
             j = self._slot["friction"]
             row[j:j + 20] = fr.T.ravel()
+        # friction: valid only with an identified peak on some wheel (valid 2 or held 3)
         est_ok = {"speed": sp is not None and sp.valid, "forces": fo is not None and fo.valid,
-                  "friction": True}
+                  "friction": fr is not None and bool(np.isin(fr[:, 4], (2, 3)).any())}
         j = self._slot["valid"]
         for i, f in enumerate(self.what):
             if not reasons[f] and not est_ok[f]:
-                reasons[f] = "estimator: input missing or starting"
+                reasons[f] = "no friction peak identified" if f == "friction" else \
+                    "estimator: input missing or starting"
+            if not reasons[f] and self._blind and f != "forces":
+                reasons[f] = "speed not observable since a silence: waiting for free wheels"
+            if not reasons[f] and k < self._settle_until:
+                reasons[f] = "settling after a silence"
             row[j + i] = not reasons[f]
             self._reasons[f].append(reasons[f])
         done = time.perf_counter()
@@ -496,43 +564,3 @@ class LiveEngine(LoopMixin):
         self._r = 0
         if self.sink is not None:
             self.sink(block)
-
-    def summary(self) -> dict:
-        """Rates, gaps, overruns and latencies so far.
-
-        Returns
-        -------
-        dict
-            ``steps``, ``duration_s`` [s bus time], ``rates_hz`` per message [Hz],
-            ``frames``, ``unmapped_frames``, ``error_frames``, ``stale_events`` and
-            ``stale_steps`` per message, ``overruns``, ``max_late_s`` [s],
-            ``latency_s`` (``p50``, ``p99``, ``max``; frame arrival to estimate),
-            ``compute_s`` (the same of one step's computation), ``timeouts_s``,
-            ``radius_scale`` (the speed estimator's wheel-radius calibration, FL FR RL RR [-];
-            empty without the speed family).
-        """
-        dur = self.steps * self.dt
-        lat = np.concatenate(self.latencies) if self.latencies else np.zeros(0)
-        comp = np.asarray(self.compute)
-
-        def pct(a):
-            if a.size == 0:
-                return {"p50": None, "p99": None, "max": None, "n": 0}
-            return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
-                    "max": float(a.max()), "n": int(a.size)}
-        return {
-            "steps": self.steps, "rate_hz": self.config.rate_hz, "duration_s": dur,
-            "speed": self.config.speed, "what": self.what, "interrupted": self.interrupted,
-            "frames": {m: int(n) for m, n in zip(self.messages, self.frames, strict=True)},
-            "rates_hz": {m: (float(n) / dur if dur > 0 else 0.0)
-                         for m, n in zip(self.messages, self.frames, strict=True)},
-            "unmapped_frames": int(sum(self.frames_unmapped.values())),
-            "error_frames": self.error_frames,
-            "stale_events": dict(self.stale_events), "stale_steps": dict(self.gaps),
-            "overruns": self.overruns, "max_late_s": self.max_late_s,
-            "phase_offset_s": self.offset, "phase_shifts": self.phase_shifts,
-            "latency_s": pct(lat), "compute_s": pct(comp),
-            "timeouts_s": dict(zip(self.messages, map(float, self.timeouts()), strict=True)),
-            "radius_scale": ([] if self._speed is None else
-                             (self._speed.radius / self.vehicle.rw).tolist()),
-        }
