@@ -77,6 +77,7 @@ PUBLIC_API: dict[str, tuple[str, ...]] = {
     "LiveDecoder": ("contactpatch.live.decode",),
     "OnlineFriction": ("contactpatch.live.friction",),
     "LiveParquetWriter": ("contactpatch.live.writer",),
+    "part_path": ("contactpatch.live.writer",),
     "Replayer": ("contactpatch.live.replay",),
     "read_frames": ("contactpatch.live.replay",),
     "open_bus": ("contactpatch.live.session",),
