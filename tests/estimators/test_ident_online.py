@@ -7,6 +7,7 @@ The HAC covariance is checked against the sandwich written with loops (numpy ora
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -14,7 +15,13 @@ import pytest
 
 from contactpatch.bench.simulate import simulate
 from contactpatch.estimators._ident_filters import hac_covariance
-from contactpatch.estimators._ident_online import ONLINE_CONFIG, identify_log, identify_online
+from contactpatch.estimators._ident_online import (
+    ONLINE_CONFIG,
+    TORQUE_GAIN_SD_DEFAULT,
+    identify_log,
+    identify_online,
+    torque_gain_sd,
+)
 from contactpatch.estimators.parameters import identify_parameters
 from contactpatch.vehicle.params import load_vehicle
 
@@ -117,9 +124,20 @@ def test_the_update_uses_nothing_logged_after_it(car, clean_drive):
 def test_production_drive_cycle_accepts_within_twice_the_tolerance_or_keeps_with_a_note(
         car, seed):
     run = simulate("drive-cycle", noise="production", seed=seed)
+    config = dataclasses.replace(ONLINE_CONFIG, compensate_attitude=True,
+                                 torque_gain_sd=torque_gain_sd(run.meta))
     for scale in ((1.10, 0.93, 1.07), (0.90, 1.07, 0.93)):
         believed = car.perturbed(*scale)
         res = identify_log(run.table, run.meta, believed, compensate=True)
+        online = identify_online(run.table, believed, config)
+        assert (online.result.m, online.result.iz, online.result.lf) == (res.m, res.iz, res.lf)
+        # never accepted wrong: every checkpoint at which a fit passed the rules is within
+        # twice the tolerance (not only the final values, whose notes can hide a checkpoint)
+        h = online.history
+        for p, tol in TOL.items():
+            passed = h[h[f"{p}_fit_ok"]]
+            err_p = passed[p] / getattr(car, p) - 1
+            assert (err_p.abs() <= 2 * tol).all(), (seed, scale, p, passed[["t", p]])
         err = _errors(res, car)
         applied = _errors(res.vehicle, car)
         for p, tol in TOL.items():
@@ -146,9 +164,10 @@ def test_a_log_with_the_preamble_is_identified_over_the_preamble_as_before(car):
 
 
 def test_torque_gain_sd_from_the_sensor_profile_floors_the_mass_sd(car):
-    from contactpatch.estimators._ident_online import torque_gain_sd
-
-    assert torque_gain_sd({}) == 0.0 and torque_gain_sd({"noise": "paper"}) == 0.0
+    # a bench log with exact torques: 0; a log without a profile (a real car's): the default
+    assert torque_gain_sd({"noise": "none"}) == 0.0 and torque_gain_sd({"noise": "paper"}) == 0.0
+    assert torque_gain_sd({}) == TORQUE_GAIN_SD_DEFAULT
+    assert torque_gain_sd({"noise": "production"}) == TORQUE_GAIN_SD_DEFAULT
     prof = {"drive": {"gain_error_pct": 5.0},
             "brakes": {"pressure_error_pct": 10.0, "pad_friction_pct": 15.0,
                        "pad_drift_pct": 3.0}}
@@ -157,3 +176,20 @@ def test_torque_gain_sd_from_the_sensor_profile_floors_the_mass_sd(car):
     assert torque_gain_sd({"sensor_profile": prof}) == pytest.approx(want)
     prof["brakes"] = {}
     assert torque_gain_sd({"sensor_profile": prof}) == pytest.approx(0.05 / math.sqrt(3))
+
+
+@pytest.mark.slow
+def test_a_production_log_without_its_sensor_profile_is_not_accepted_wrong(car):
+    """A real log has no bench ``sensor_profile``: the torque gains' sd must not fall to 0
+    (then m was accepted 4-6 % off on production drive cycles)."""
+    run = simulate("drive-cycle", noise="production", seed=0)
+    assert torque_gain_sd(run.meta) == pytest.approx(TORQUE_GAIN_SD_DEFAULT)  # shipped profile
+    for meta in ({k: v for k, v in run.meta.items() if k != "sensor_profile"},
+                 {"sample_rate_hz": run.meta["sample_rate_hz"]}):
+        believed = car.perturbed(1.10, 0.93, 1.07)
+        res = identify_log(run.table, meta, believed, compensate=True)
+        err = _errors(res, car)
+        for p, tol in TOL.items():
+            if not any(n.startswith(KEPT[p]) for n in res.notes):
+                assert abs(err[p]) <= 2 * tol, (p, err, res.notes)
+        assert any(n.startswith("mass") and "gain sd" in n for n in res.notes), res.notes

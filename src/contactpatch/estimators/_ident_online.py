@@ -36,7 +36,8 @@ from contactpatch.estimators.parameters import (
 from contactpatch.vehicle.params import VehicleParams
 
 __all__ = ["ONLINE_CONFIG", "OnlineIdentification", "hac_covariance", "identify_online",
-           "identify_log", "PARAMS", "STABLE_SD", "torque_gain_sd"]
+           "identify_log", "PARAMS", "STABLE_SD", "torque_gain_sd",
+           "TORQUE_GAIN_SD_DEFAULT"]
 
 ONLINE_CONFIG = IdentificationConfig(window=math.inf, hac=True, gate_wheels=True,
                                      offsets_highpass=True, max_sd=0.02, max_sd_iz=0.04,
@@ -180,6 +181,17 @@ def identify_online(df: pd.DataFrame, vehicle: VehicleParams,
     return OnlineIdentification(res, None, history)
 
 
+TORQUE_GAIN_SD_DEFAULT = math.sqrt((10.0 ** 2 + 15.0 ** 2) / 3.0 + 3.0 ** 2) / 100.0
+"""Relative sd [-] of the torque channels' gains for a log without a sensor profile (a real
+car's log): the shipped production profile's brake-torque estimate (+-10 % pressure model,
++-15 % pad friction uniform, 3 % drift: 10.8 %), the larger of its drive (2.9 %) and brake
+sds. A real ESC's torque signals are estimates; treating them as exact let the mass be accepted
+4-6 % off on production drive cycles (docs/identification.md)."""
+
+EXACT_TORQUE_NOISE = ("none", "paper")
+"""Bench noise settings whose torque channels are the plant's exact torques (sd 0)."""
+
+
 def torque_gain_sd(meta: dict) -> float:
     """Relative sd of the wheel-torque channels' gains from a log's sensor profile.
 
@@ -189,17 +201,20 @@ def torque_gain_sd(meta: dict) -> float:
         Log metadata; its ``sensor_profile`` (a production-profile bench log) gives the drive
         torque's gain error (``[drive] gain_error_pct``) and the brake torque's (``[brakes]
         pressure_error_pct``, ``pad_friction_pct``, ``pad_drift_pct``), uniform draws of
-        those half-widths (sd = half-width / sqrt 3) and a drift sd.
+        those half-widths (sd = half-width / sqrt 3) and a drift sd. Without a profile, a bench
+        log whose ``noise`` is "none" or "paper" has exact torques (0); any other log (a real
+        car's) gets :data:`TORQUE_GAIN_SD_DEFAULT`.
 
     Returns
     -------
     float [-]
-        The larger of the drive and the brake gain sd (the mass fit uses both); 0 without a
-        profile.
+        The larger of the drive and the brake gain sd (the mass fit uses both).
     """
-    prof = meta.get("sensor_profile") if isinstance(meta, dict) else None
+    meta = meta if isinstance(meta, dict) else {}
+    prof = meta.get("sensor_profile")
     if not isinstance(prof, dict):
-        return 0.0
+        noise = str(meta.get("noise", "") or "")
+        return 0.0 if noise in EXACT_TORQUE_NOISE else TORQUE_GAIN_SD_DEFAULT
     drive = prof.get("drive", {}) or {}
     brakes = prof.get("brakes", {}) or {}
     sd_drive = float(drive.get("gain_error_pct", 0.0)) / math.sqrt(3.0)
