@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -146,14 +147,19 @@ def _estimate_cmd(
     out.print(f"wrote {out_file} ({len(result)} rows)")
 
 
+ABSOLUTE_PARAM_SD = {"ay_offset": "m/s^2"}
+"""``--param-sd`` keys given in a unit, not relative (no % allowed)."""
+
+
 def parse_param_sd(text: str) -> dict | None:
     """``--param-sd``: ``m=5%,iz=3.5%`` -> ``{"m": 0.05, "iz": 0.035}`` (over the defaults).
 
     Parameters
     ----------
     text : str
-        Comma list of ``KEY=VALUE%`` (or a fraction without %); "" for the defaults, "none"
-        for no parameter term.
+        Comma list of ``KEY=VALUE%`` for the relative keys (a bare fraction <= 1 is also read,
+        ``m=0.05``); ``ay_offset=VALUE`` in m/s^2 (no %). "" for the defaults, "none" for no
+        parameter term.
 
     Returns
     -------
@@ -164,7 +170,9 @@ def parse_param_sd(text: str) -> dict | None:
     Raises
     ------
     InputError
-        Naming the option for an unknown key or a value that is not a number >= 0.
+        Naming the option for an unknown or repeated key, a value that is not a finite number
+        >= 0, a bare relative value > 1 (``m=5`` is 500 %: write ``m=5%``), or a % on
+        ``ay_offset``.
     """
     from contactpatch.estimators.forces import PARAM_SD
 
@@ -174,18 +182,34 @@ def parse_param_sd(text: str) -> dict | None:
     if text.lower() == "none":
         return dict.fromkeys(PARAM_SD, 0.0)
     out = {}
+
+    def bad(item, why):
+        return InputError(f"--param-sd '{item}': {why} (expected KEY=VALUE% with KEY one of "
+                          f"{', '.join(PARAM_SD)}, VALUE a finite number >= 0; ay_offset in "
+                          "m/s^2 without %)", channel="param-sd")
+
     for item in text.split(","):
         key, sep, val = item.partition("=")
         key = key.strip().lower()
         val = val.strip()
-        scale = 0.01 if val.endswith("%") else 1.0
+        if not sep or key not in PARAM_SD:
+            raise bad(item, f"unknown key '{key}'" if sep else "no '='")
+        if key in out:
+            raise bad(item, f"'{key}' given twice")
+        pct = val.endswith("%")
         try:
-            x = float(val.rstrip("%")) * scale
+            x = float(val[:-1] if pct else val)
         except ValueError:
-            x = float("nan")
-        if not sep or key not in PARAM_SD or not x >= 0.0:
-            raise InputError(f"--param-sd '{item}': expected KEY=VALUE% with KEY one of "
-                             f"{', '.join(PARAM_SD)} and VALUE >= 0", channel="param-sd")
+            raise bad(item, f"'{val}' is not a number") from None
+        if not (math.isfinite(x) and x >= 0.0):
+            raise bad(item, f"'{val}' is not a finite number >= 0")
+        if key in ABSOLUTE_PARAM_SD:
+            if pct:
+                raise bad(item, f"{key} is in {ABSOLUTE_PARAM_SD[key]}, not relative: no %")
+        elif pct:
+            x *= 0.01
+        elif x > 1.0:
+            raise bad(item, f"a bare {x:g} is {x:.0%}: write {key}={val}% for {val} %")
         out[key] = x
     return out
 
