@@ -177,6 +177,41 @@ def test_consistency_alarm_fires_within_1s_on_brake_gain_error_with_production_s
         assert _first_alarm_after(df, est, onset) <= 1.0, (name, float(est.nis.max()))
 
 
+def _drive_cycle_mass_alarm(bench_run, car, noise):
+    """(delay after |a_x| > 1 m/s^2, delay after the first brake torque > 100 N m) [s] of the
+    alarm on the drive cycle with the mass believed 20 % high."""
+    df = _run(bench_run, "drive-cycle", noise)
+    t = df["t"].to_numpy()
+    onset = t[np.argmax(np.abs(df["ax"].to_numpy()) > 1.0)]
+    brake = t[np.argmax(df["brake_torque_fl"].to_numpy() > 100.0)]
+    cfg = PRODUCTION if noise == "production" else ForceConfig()
+    est = estimate_forces(df, car.perturbed(m=1.2), cfg)
+    assert estimate_forces(df, car, cfg).consistent.all(), noise      # quiet when right
+    return _first_alarm_after(df, est, onset), _first_alarm_after(df, est, brake)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("noise", ["none", "production"])
+def test_mass_alarm_on_ordinary_driving_fires_by_the_first_braking(bench_run, car, noise):
+    """The drive cycle (no preamble), m believed +20 %: the alarm fires within 1 s of the first
+    braking at the latest (measured 0.34 s clean; production 0.33 s after the first |a_x| >
+    1 m/s^2, before any braking) and never on the same log with the right mass."""
+    after_onset, after_brake = _drive_cycle_mass_alarm(bench_run, car, noise)
+    assert min(after_onset, after_brake) <= 1.0 and after_brake <= 1.0, (after_onset,
+                                                                          after_brake)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="clean drive cycle, m +20 %: the alarm fires 21.1 s "
+                   "after |a_x| first exceeds 1 m/s^2 (measured): while accelerating at up to "
+                   "1.65 m/s^2 (t 3.4-24 s) the windowed NIS peaks at 3.51 < 4, since S carries "
+                   "the 5 % model allowance of sum |Fx|; it needs |a_x| of about 1.8 m/s^2 "
+                   "(the preamble's 2 m/s^2 fires in 0.26-0.38 s) or the first braking")
+def test_mass_alarm_on_ordinary_driving_fires_within_1s_of_accelerating(bench_run, car):
+    after_onset, _ = _drive_cycle_mass_alarm(bench_run, car, "none")
+    assert after_onset <= 1.0, after_onset
+
+
 def _wheel_fy_emax(df, est):
     keep = df["t"].to_numpy() >= 0.2
     truth = df[[f"true_fy_{w}" for w in WHEELS]].to_numpy()[keep]
