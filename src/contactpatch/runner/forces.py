@@ -7,6 +7,7 @@ Built only on the public API of :mod:`contactpatch.estimators.forces` and
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import TYPE_CHECKING
 
 import pandas as pd
@@ -87,11 +88,17 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
 
 def _identified_sd(param_sd: dict, ident: IdentifiedParameters, believed) -> dict:
     """The parameter sds from the switch on: an accepted (changed) m, Iz or Lf gets the
-    identification's acceptance bound (PARAM_SD_IDENTIFIED) if that is smaller."""
+    identification's own relative sd (``ident.sd[key] / value``), capped at its acceptance
+    bound (PARAM_SD_IDENTIFIED: an sd above it would not have been accepted) and never above
+    the belief's sd; without a finite sd, the bound."""
     out = dict(param_sd)
     for key in ("m", "iz", "lf"):
-        if getattr(ident.vehicle, key) != getattr(believed, key):
-            out[key] = min(out.get(key, 0.0), PARAM_SD_IDENTIFIED[key])
+        value = getattr(ident.vehicle, key)
+        if value != getattr(believed, key):
+            rel = float(ident.sd.get(key, math.inf)) / value
+            rel = min(rel, PARAM_SD_IDENTIFIED[key]) if math.isfinite(rel) and rel >= 0.0 \
+                else PARAM_SD_IDENTIFIED[key]
+            out[key] = min(out.get(key, 0.0), rel)
     return out
 
 
