@@ -14,7 +14,12 @@ import numpy as np
 import pandas as pd
 
 from contactpatch.errors import InputError
-from contactpatch.estimators.forces import REQUIRED, ForceConfig, estimate_forces
+from contactpatch.estimators.forces import (
+    REQUIRED,
+    ForceConfig,
+    estimate_forces,
+    production_log,
+)
 from contactpatch.evaluate import forces as metrics
 from contactpatch.evaluate.forces import SETTLE_S, force_metrics
 from contactpatch.evaluate.tables import MetricTable
@@ -58,7 +63,9 @@ def baseline_metrics(df: pd.DataFrame, meta: dict) -> tuple[dict, str]:
     The parameters are those the file's estimate believed (``meta["estimate"]
     ["vehicle_believed"]``); with ``identify_params``, the identified m, Iz, Lf of
     ``meta["estimate"]["identification"]`` from its ``t_freeze`` (re-identified when that
-    record is absent). The file's own est_ columns are not touched.
+    record is absent). On a production-profile log (``noise`` "production", a
+    ``sensor_profile``) the baselines get the ESC's compensations as the file's estimate did
+    (``compensate_attitude``, ``learn_offsets``). The file's own est_ columns are not touched.
 
     Parameters
     ----------
@@ -89,10 +96,13 @@ def baseline_metrics(df: pd.DataFrame, meta: dict) -> tuple[dict, str]:
         out = {}
         noise = str(meta.get("noise", "paper")) if isinstance(meta, dict) else "paper"
         kf_noise = noise if noise in ("none", "paper", "production") else "paper"
+        # the compensations the file's own estimate had (runner: on for a production log)
+        prod = production_log(meta)
+        comp = {"compensate_attitude": prod, "learn_offsets": prod}
         for label, cfg in ((f"fixed {BASELINE_FACTOR:g}",
-                            ForceConfig(method="fixed", lam_fixed=lam)),
-                           ("LS", ForceConfig(method="ls")),
-                           ("KF", ForceConfig(method="kf", kf_noise=kf_noise))):
+                            ForceConfig(method="fixed", lam_fixed=lam, **comp)),
+                           ("LS", ForceConfig(method="ls", **comp)),
+                           ("KF", ForceConfig(method="kf", kf_noise=kf_noise, **comp))):
             est = estimate_forces(df, vehicle, cfg, switch=switch).to_frame(index=df.index)
             scored = pd.concat([df[[c for c in df.columns if not c.startswith("est_")]], est],
                                axis=1)
