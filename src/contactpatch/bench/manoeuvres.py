@@ -40,7 +40,7 @@ MANOEUVRES: dict[str, str] = {
     "accel-brake": "from rest: accelerate to 80 km/h, cruise, brake at 0.3 g to a stop, "
                    "stand still (smart-tyre dynamic run)",
     "drive-cycle": "90 s of ordinary driving at 50-100 km/h: accelerating, braking, lane "
-                   "changes and bends at changing speeds, |a_y| <= 2.5 m/s^2 (the test of the "
+                   "changes and bends at changing speeds, |a_y| up to 2.7 m/s^2 (the test of the "
                    "identification without a preamble)",
 }
 """Manoeuvre name -> one-line description (``contactpatch manoeuvres`` lists these)."""
