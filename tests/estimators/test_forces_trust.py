@@ -206,7 +206,8 @@ def test_mass_alarm_on_ordinary_driving_fires_by_the_first_braking(bench_run, ca
                    "after |a_x| first exceeds 1 m/s^2 (measured): while accelerating at up to "
                    "1.65 m/s^2 (t 3.4-24 s) the windowed NIS peaks at 3.51 < 4, since S carries "
                    "the 5 % model allowance of sum |Fx|; it needs |a_x| of about 1.8 m/s^2 "
-                   "(extrapolated; the preamble's 2 m/s^2 fires in 0.26-0.38 s) or the first braking")
+                   "(extrapolated; the preamble's 2 m/s^2 fires in 0.26-0.38 s) or "
+                   "the first braking")
 def test_mass_alarm_on_ordinary_driving_fires_within_1s_of_accelerating(bench_run, car):
     after_onset, _ = _drive_cycle_mass_alarm(bench_run, car, "none")
     assert after_onset <= 1.0, after_onset
