@@ -376,8 +376,9 @@ _CHANNEL_PATTERNS: list[tuple[str, ChannelInfo]] = [
     (r"est_speed_valid", ChannelInfo("1", "-", "0 where an input sample was missing "
                                      "(non-finite; estimate held over / predicted)")),
     (rf"est_friction_valid_{_W}",
-     ChannelInfo("1", "-", "0 none, 1 init, 2 valid, 3 held, 4 no peak, 5 implausible, "
-                 "6 too short, 7 inconsistent wheels, 8 wide interval")),
+     ChannelInfo("1", "-", "0 none, 1 init, 2 valid, 3 held, 4 no peak (lower bound), "
+                 "5 implausible (lower bound), 6 too short (reserved, not emitted), "
+                 "7 inconsistent wheels (reserved, not emitted), 8 wide interval")),
 ]
 _COMPILED = [(re.compile(p + r"(_sd)?"), info) for p, info in _CHANNEL_PATTERNS]
 

@@ -26,7 +26,7 @@ def test_builtin_campaigns_parse_with_their_sizes():
     assert sizes["kh2012-robustness"] >= 300, sizes   # the N >= 300
     assert sizes == {"drive-cycle-ident": 80, "faults": 1220, "kh2012-production": 300,
                      "kh2012-robustness": 900,
-                     "smart-tyre": 120, "st-friction": 24}, sizes
+                     "smart-tyre": 120, "st-friction": 144}, sizes
     kh = load_spec("kh2012-robustness")
     assert set(kh.varied) == {"manoeuvre", "noise", "identify_params", "m", "iz", "lf", "seed"}
     assert kh.factor("m").dist.args == (-10, 10) and kh.factor("iz").dist.args == (-7, 7)

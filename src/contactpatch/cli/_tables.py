@@ -26,9 +26,10 @@ HEADLINES: dict[str, tuple[str, ...]] = {
     # Khaknejad et al. 2012 report the maximum error; NRMSE beside it, the published maxima
     "forces": (r"^(Fx|Fy)[^%]*e_max %$", r"^e_max %$", r"^NRMSE %$", r"^published e_max %$",
                r"^(Fx|Fy)[^%]*NRMSE %$"),
-    # Savaresi & Tanelli Tables 8.4/8.5: lambda* and its estimate, the error; mu* likewise
-    "friction": (r"^lambda %$", r"^mu %$", r"^lambda\*_hat$", r"^mu\*_hat$",
-                 r"^true lambda\*$", r"^true mu\*$"),
+    # Savaresi & Tanelli Tables 8.4/8.5: lambda* and its estimate, the error; mu* likewise;
+    # the interval (sd) and the validity beside every estimate
+    "friction": (r"^lambda %$", r"^mu %$", r"^lambda\*_hat$", r"^lambda sd %$", r"^valid$",
+                 r"^mu\*_hat$", r"^mu sd %$", r"^true lambda\*$", r"^true mu\*$"),
     # the speed target is stated in % of speed during ABS braking
     "speed": (r"^rms v error \[%\]$", r"^max \|v error\| \[%\]$",
               r"^rms slip error \[-\], worst wheel$", r"^rms v error \[m/s\]$",

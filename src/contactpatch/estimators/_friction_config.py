@@ -111,8 +111,8 @@ class OEConfig:
 
 STATUS = {Status.NONE: "no estimate", Status.INITIALISING: "initialising",
           Status.VALID: "valid", Status.HELD: "held", Status.NO_PEAK: "no peak",
-          Status.IMPLAUSIBLE: "implausible", Status.TOO_SHORT: "too short",
-          Status.INCONSISTENT: "inconsistent wheels", Status.WIDE: "wide interval"}
+          Status.IMPLAUSIBLE: "implausible", Status.TOO_SHORT: "too short (reserved)",
+          Status.INCONSISTENT: "inconsistent wheels (reserved)", Status.WIDE: "wide interval"}
 """Meaning of the ``est_friction_valid_<w>`` codes (module docstring)."""
 
 

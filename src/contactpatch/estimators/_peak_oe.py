@@ -38,11 +38,11 @@ Misc = layout("Misc", "COUNT", "LAM_SEEN", "MU_SEEN", "UPDATES", "S2")
 """Slots of ``misc``: samples so far, largest slip and friction sample seen, fits so far, the
 residual variance of the last fit."""
 OutOE = layout("OutOE", "LAM", "MU", "LAM_SD", "MU_SD", "STATUS", "STIFF", "MU_USED", "UTIL",
-               "UTIL_SD", "LAM_STAT_SD", "SPREAD", "GAIN", "OFFSET", "TAU")
+               "UTIL_SD", "LAM_STAT_SD", "SPREAD", "GAIN", "OFFSET", "TAU", "LAM_LB", "MU_LB")
 """Columns of the output block: lambda*, mu*, their sd, status, braking stiffness dmu/dlam at 0
 [-], mu used (fitted, at the last window), utilisation mu_used/mu* and its sd, the statistical
 sd of lambda* alone, the model-form spread of lambda*, brake gain g, slip offset delta, the
-coloured-noise inflation factor."""
+coloured-noise inflation factor, the lower bounds of lambda* and mu* (:func:`_lower_bound`)."""
 
 NPAR = 6
 LO = np.array([[0.02, 1.0, 1.05, -3.0, 0.5, -0.05], [0.02, 2.0, 0.0, 0.5, -0.05, -1.0]])
@@ -495,6 +495,7 @@ def _update(cfg, buf, n, par, misc, last):
     sm = math.sqrt(sm2)
     misc[Misc.UPDATES] += 1
     seen = misc[Misc.LAM_SEEN] + par[0, 5]
+    _lower_bound(cfg, wl, wa, wb, par[0], s2, tau, last)
     _status(cfg, last, lam1, mu1, sl, sm, ok1, seen, misc[Misc.MU_SEEN], used)
     last[OutOE.STIFF] = _stiffness(par[0])
     last[OutOE.MU_USED] = used
@@ -505,6 +506,34 @@ def _update(cfg, buf, n, par, misc, last):
     last[OutOE.GAIN] = par[0, 4]
     last[OutOE.OFFSET] = par[0, 5]
     last[OutOE.TAU] = tau
+
+
+@kernel
+def _lower_bound(cfg, wl, wa, wb, p, s2, tau, last):
+    """Lower bounds of mu* and lambda* from the window means alone, whatever the fit.
+
+    mu_LB = max_j (A_j + g_lo Bb_j) - z s_w: g_lo = g (1 - 2 SIG_G) the brake gain's lower
+    2-sd value, s_w = sqrt(s2 tau) the window residual sd with its colour, z = sqrt(2 ln m) + 2
+    (the expected maximum of m Gaussian windows plus 2 sd), so mu_LB <= mu(lambda_j) <= mu*.
+    lambda_LB = the smallest window slip (offset-corrected, less 2 SIG_D) whose friction
+    reaches mu_LB: the curve rises up to lambda*, so a slip reaching a level below mu* lies
+    at or below lambda* unless the data skipped every rising-side window above the level.
+    Past the peak (the threshold ABS runs past it) the largest slip seen is no bound; this is.
+    """
+    m = wl.shape[0]
+    glo = max(p[4] * (1.0 - 2.0 * cfg[Cfg.SIG_G]), 0.0)
+    top = -1e300
+    for j in range(m):
+        top = max(top, wa[j] + glo * wb[j])
+    sw = math.sqrt(max(s2, 0.0) * max(tau, 1.0))
+    mlb = max(top - (math.sqrt(2.0 * math.log(max(m, 2))) + 2.0) * sw, 0.0)
+    llb = 1e300
+    for j in range(m):
+        if wa[j] + glo * wb[j] >= mlb:
+            llb = min(llb, wl[j])
+    llb = llb + p[5] - 2.0 * cfg[Cfg.SIG_D] if llb < 1e299 else 0.0
+    last[OutOE.LAM_LB] = max(llb, 0.0)
+    last[OutOE.MU_LB] = mlb
 
 
 @kernel
@@ -535,9 +564,10 @@ def _status(cfg, last, lam, mu, sl, sm, ok, seen, mu_seen, used):
         else:
             code = _NO_PEAK
     if code == _NO_PEAK or code == _IMPLAUSIBLE:
-        # a flagged lower bound: the largest slip seen and the fitted friction there
-        last[OutOE.LAM] = max(seen, 0.0)
-        last[OutOE.MU] = min(max(used, 0.0), max(mu_seen, 0.0))
+        # a flagged lower bound (_lower_bound): not the largest slip seen, which lies past
+        # the peak when the ABS ran past it
+        last[OutOE.LAM] = last[OutOE.LAM_LB]
+        last[OutOE.MU] = last[OutOE.MU_LB]
         last[OutOE.LAM_SD] = 1.0
         last[OutOE.MU_SD] = 1.0
     else:

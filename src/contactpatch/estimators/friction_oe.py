@@ -42,11 +42,12 @@ def noise_floor(cfg: OEConfig, jw: float, rw: float, fz: float, dt: float,
     rw : float [m]
         Rolling radius.
     fz : float [N]
-        Normal load (the static load of the wheel).
+        Normal load: the event's mean estimated load of the wheel (under braking a rear
+        wheel carries a third of its static load, and its floor is three times higher).
     dt : float [s]
         Sample interval.
     v_ref : float [m/s]
-        Speed at which the relative noise is taken (90 km/h).
+        Speed at which the relative noise is taken: the event's mean vehicle speed.
 
     Returns
     -------
@@ -126,6 +127,9 @@ class OETrack(PeakTrack):
         Fitted brake-torque gain g.
     offset : numpy.ndarray, shape (n,) [-]
         Fitted slip offset delta.
+    lam_lb, mu_lb : numpy.ndarray, shape (n,) [-]
+        Lower bounds of lambda* and mu* from the window means (the output of a flagged
+        "no peak" or "implausible" estimate; docs/friction_oe.md, "Lower bound").
     """
 
     stiffness: np.ndarray
@@ -135,6 +139,8 @@ class OETrack(PeakTrack):
     spread: np.ndarray
     gain: np.ndarray
     offset: np.ndarray
+    lam_lb: np.ndarray
+    mu_lb: np.ndarray
 
 
 def _track(out: np.ndarray) -> OETrack:
@@ -142,7 +148,8 @@ def _track(out: np.ndarray) -> OETrack:
     col = lambda j: out[:, j].copy()  # noqa: E731
     return OETrack(col(O.LAM), col(O.MU), col(O.LAM_SD), col(O.MU_SD),
                    out[:, O.STATUS].astype(np.int8), col(O.STIFF), col(O.MU_USED), col(O.UTIL),
-                   col(O.UTIL_SD), col(O.SPREAD), col(O.GAIN), col(O.OFFSET))
+                   col(O.UTIL_SD), col(O.SPREAD), col(O.GAIN), col(O.OFFSET),
+                   col(O.LAM_LB), col(O.MU_LB))
 
 
 def identify_oe(lam, mu, mu_brake=None, config: OEConfig | None = None,
@@ -255,8 +262,8 @@ def slip_model_spread(track: OETrack, alt: OETrack, lam: np.ndarray,
     lambda*_2)^2 with w = ``w_floor`` (at least half the disagreement as an sd), on the
     samples that carry an estimate (valid or wide). A valid sample whose widened interval no
     longer meets the validity rule (docs/friction_oe.md, code 2) is flagged: wide interval
-    (8) if the peak was reached, else no peak (4, the lower bound: the largest slip seen, the
-    friction used, sd 1). Never narrows an interval.
+    (8) if the peak was reached, else no peak (4, the lower bound ``lam_lb``, ``mu_lb``,
+    sd 1). Never narrows an interval.
 
     Parameters
     ----------
@@ -292,8 +299,8 @@ def slip_model_spread(track: OETrack, alt: OETrack, lam: np.ndarray,
     nopk = (st == 2) & ~ok & ~reached
     st[wide] = 8
     st[nopk] = 4
-    lam_o[nopk] = np.maximum(seen[nopk], 0.0)
-    mu_o[nopk] = np.maximum(track.mu_used[nopk], 0.0)
+    lam_o[nopk] = track.lam_lb[nopk]
+    mu_o[nopk] = track.mu_lb[nopk]
     lsd[nopk] = 1.0
     msd_o[nopk] = 1.0
     return dataclasses.replace(track, lam_star=lam_o, mu_star=mu_o, lam_star_sd=lsd,

@@ -163,11 +163,16 @@ class FrictionPeakEstimator:
         Settings; default :class:`FrictionPeakConfig`.
     state : FrictionPeakEventState, optional
         Continue an event from a state taken from :attr:`state` (default: a new event).
+    fz, speed : float, optional [N], [m/s]
+        Method "oe": the event's mean load and speed, which set the floor of the interval
+        (``friction_oe.noise_floor``, the Cramer-Rao floor of the event); default the
+        vehicle's mean static wheel load (``vehicle`` or the sedan) and 25 m/s.
     """
 
     def __init__(self, vehicle: VehicleParams | None = None,
                  config: FrictionPeakConfig | None = None,
-                 state: FrictionPeakEventState | None = None) -> None:
+                 state: FrictionPeakEventState | None = None,
+                 fz: float | None = None, speed: float | None = None) -> None:
         if isinstance(vehicle, FrictionPeakConfig):
             raise TypeError("FrictionPeakEstimator(vehicle, config): pass the config as config=")
         self._config = _check_config(config)
@@ -177,10 +182,15 @@ class FrictionPeakEstimator:
         self._oe = self._config.method == "oe"
         if self._oe:    # the (lam, mu) face of the wheel-dynamics fit (friction_oe.py)
             from contactpatch.estimators import _peak_oe
-            from contactpatch.estimators.friction_oe import _packed
+            from contactpatch.estimators.friction_oe import _packed, noise_floor
 
+            vp = load_vehicle() if vehicle is None else vehicle
+            fz = vp.m * 9.80665 / 4.0 if fz is None else float(fz)
+            floor = noise_floor(self._config.oe, vp.jw, vp.rw, fz,
+                                1.0 / self._config.samples.rate_hz,
+                                25.0 if speed is None else float(speed))
             self._oe_k = _peak_oe
-            self._oe_cfg = _packed(self._config.oe, 0.01)
+            self._oe_cfg = _packed(self._config.oe, floor)
             self._out = np.zeros((1, int(_peak_oe.OutOE.SIZE)))
             self._zero = np.zeros(1)
         self.reset()
@@ -388,7 +398,8 @@ class FrictionPeakResult:
 
 def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
                  config: FrictionPeakConfig | None = None, radius: np.ndarray | None = None,
-                 state: FrictionPeakState | None = None) -> FrictionPeakResult:
+                 state: FrictionPeakState | None = None,
+                 omega_qual: np.ndarray | None = None) -> FrictionPeakResult:
     """Friction samples, braking events and lambda*/mu* tracks of every wheel of one log.
 
     Parameters
@@ -407,6 +418,10 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
         Rolling radius per wheel; default ``vehicle.rw``.
     state : FrictionPeakState, optional
         Estimates held from a previous log (``result.state``).
+    omega_qual : numpy.ndarray of int, shape (n, 4), optional [-]
+        The speed estimator's wheel-speed codes (``qual_omega_<w>``: 0 used); a sample it
+        rejected (code != 0) is missing here too (bridged, never fitted). Default: the log's
+        ``qual_omega_<w>`` columns when present, else every sample used.
 
     Returns
     -------
@@ -431,6 +446,16 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
     a = channel_matrix(df, names, missing="zeros")
     t = a[:, 0]
     omega, brake, drive = a[:, 4:8], a[:, 8:12], a[:, 12:16]
+    if omega_qual is None and all(f"qual_omega_{w}" in df for w in WHEELS):
+        omega_qual = df[[f"qual_omega_{w}" for w in WHEELS]].to_numpy()
+    if omega_qual is not None:
+        q = np.asarray(omega_qual)
+        if q.shape != omega.shape:
+            raise InputError(f"omega_qual must be (rows, 4) = {omega.shape}, got {q.shape}",
+                             channel="qual_omega")
+        # the speed guard's rejected samples (a jump, a sign flip, a CAN invalid value) are
+        # missing: held and bridged by the filters, flagged, never in an event
+        omega = np.where(q != 0, np.nan, omega)
     speed = np.asarray(speed, dtype=float)
     ax = a[:, 1] if "ax" in df else (np.gradient(speed, t) if len(t) > 1 else a[:, 1])
     ay, yaw = a[:, 2], a[:, 3]
@@ -475,9 +500,6 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
         shape_prior,
         slip_model_spread,
     )
-    from contactpatch.vehicle.loads import wheel_loads
-
-    fz0 = wheel_loads(vehicle, np.zeros(1), np.zeros(1))[0]
     dt = 1.0 / config.samples.rate_hz
     gain, gain_sd = np.ones(4), np.full(4, config.oe.sig_gain)
     if config.oe.gain_balance and not config.oe.fit_gain:
@@ -495,7 +517,10 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
         oe = dataclasses.replace(config.oe, c0=c0, e0=e0, sig_gain=float(gain_sd[w]))
         hit = np.nonzero(lam >= config.abs_threshold)[0]
         abs_sample = int(hit[0]) + 1 if len(hit) else 0
-        floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
+        # the floor of the event's Cramer-Rao bound: its mean estimated load and speed (the
+        # wheel-speed noise is relative; a light rear wheel under braking has the larger floor)
+        floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(np.mean(s.fz[sl, w])), dt,
+                            max(float(np.mean(s.v[sl])), 1.0))
         track = identify_oe(lam, mu, mb, oe, floor, nmax=config.samples.pool_samples)
         if lam_alt is not None:
             alt = identify_oe(lam_alt[sl, w], mu, mb, oe, floor,
@@ -513,7 +538,8 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
 def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = None,
                            config: FrictionPeakConfig | None = None,
                            state: FrictionPeakState | None = None,
-                           speed: np.ndarray | None = None) -> FrictionPeakResult:
+                           speed: np.ndarray | None = None,
+                           omega_qual: np.ndarray | None = None) -> FrictionPeakResult:
     """lambda*, mu* of every wheel over a whole log (batch face; see :func:`identify_log`).
 
     Parameters
@@ -531,6 +557,9 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
         3/4/5) until this log gives new ones. The signal filters start afresh.
     speed : numpy.ndarray, shape (n,), optional [m/s]
         Vehicle speed, ISO 8855 x; default the speed estimator's ``estimate_speed(df, vehicle)``.
+    omega_qual : numpy.ndarray of int, shape (n, 4), optional [-]
+        The speed estimator's wheel-speed codes (:func:`identify_log`); with ``speed`` None,
+        those of the speed estimate computed here.
 
     Returns
     -------
@@ -548,8 +577,10 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
     if speed is None:
         from contactpatch.estimators.speed import estimate_speed
 
-        speed = estimate_speed(df, vehicle).vx
-    return identify_log(df, vehicle, speed, config, state=state)
+        sp = estimate_speed(df, vehicle)
+        speed = sp.vx
+        omega_qual = sp.qual if omega_qual is None else omega_qual
+    return identify_log(df, vehicle, speed, config, state=state, omega_qual=omega_qual)
 
 
 def config_for_log(meta: dict | None) -> FrictionPeakConfig:

@@ -212,23 +212,25 @@ def event_row(df: pd.DataFrame, wheel: str, rows: np.ndarray, lam_star: np.ndarr
     lam_act = float(lam_star[k_act - 1]) if k_act > 0 else math.nan
     true_act = (float(df[f"true_slip_peak_{wheel}"].iloc[int(rows[k_act - 1])]) if k_act > 0
                 else math.nan)
-    cal = {}
+    cal_l, cal_m = {}, {}
     if lam_sd is not None and mu_sd is not None:
+        # the interval and the validity right beside the estimate they qualify
         sl, sm = float(lam_sd[-1]), float(mu_sd[-1])
-        cal = {"lambda sd %": percent_error(true_lam + sl, true_lam),
-               "mu sd %": percent_error(true_mu + sm, true_mu),
-               "lambda z": (float(lam_star[-1]) - true_lam) / sl if sl > 0 else math.nan,
-               "mu z": (float(mu_star[-1]) - true_mu) / sm if sm > 0 else math.nan,
-               "valid": float(int(status[-1]) == 2)}
+        cal_l = {"lambda sd %": percent_error(true_lam + sl, true_lam),
+                 "valid": float(int(status[-1]) == 2),
+                 "lambda z": (float(lam_star[-1]) - true_lam) / sl if sl > 0 else math.nan}
+        cal_m = {"mu sd %": percent_error(true_mu + sm, true_mu),
+                 "mu z": (float(mu_star[-1]) - true_mu) / sm if sm > 0 else math.nan}
     return {
         "true lambda*": true_lam, "samples": n, "seconds": n * ts,
-        "lambda*_hat": float(lam_star[-1]), "lambda %": percent_error(lam_star[-1], true_lam),
+        "lambda*_hat": float(lam_star[-1]), **cal_l,
+        "lambda %": percent_error(lam_star[-1], true_lam),
         "ABS sample": k_act, "ABS seconds": k_act * ts, "ABS from": source,
         "%lambda_ACT": percent_error(lam_act, true_act) if k_act > 0 else math.nan,
         "ABS status": status_names.get(int(status[k_act - 1]), "?") if k_act > 0 else "-",
-        "true mu*": true_mu, "mu*_hat": float(mu_star[-1]),
+        "true mu*": true_mu, "mu*_hat": float(mu_star[-1]), **cal_m,
         "mu %": percent_error(mu_star[-1], true_mu), "end": end,
-        "status": status_names.get(int(status[-1]), "?"), **cal,
+        "status": status_names.get(int(status[-1]), "?"),
     }
 
 

@@ -474,22 +474,32 @@ def _speed_section(df, used, per_rev):
 
 
 def _friction_section(df, used, per_rev):
-    df = _mask_invalid_friction(df)
-    return [_wheel_figure(df, used, stem, "-", caption, per_rev) for stem, caption in (
-        ("slip_peak", "Friction peak slip λ* per wheel [-] (braking slip, positive); estimate "
-                      "shown where valid or held from a valid event, hidden while initialising "
-                      "or when no peak was found."),
-        ("mu_peak", "Peak friction μ* per wheel [-], shown where λ* is."))]
+    valid, wide = _mask_invalid_friction(df), _mask_invalid_friction(df, flagged=True)
+    figs = [_wheel_figure(valid, used, stem, "-", caption, per_rev) for stem, caption in (
+        ("slip_peak", "Friction peak slip λ* per wheel [-] (braking slip, positive), VALID "
+                      "estimates (code 2, or 3 holding a valid event's) with their ±2σ band; "
+                      "hidden while initialising or flagged (flagged estimates: next figure)."),
+        ("mu_peak", "Peak friction μ* per wheel [-], valid estimates, shown where λ* is."))]
+    if wide is not df:
+        figs += [_wheel_figure(wide, used, stem, "-", caption, per_rev) for stem, caption in (
+            ("slip_peak", "FLAGGED friction peak slip λ* per wheel [-]: estimates whose peak "
+                          "was reached but whose interval is wider than the tolerance (code 8, "
+                          "'wide interval'), with their ±2σ band: not valid, drawn so that the "
+                          "band can be seen to cover the truth."),
+            ("mu_peak", "FLAGGED peak friction μ* per wheel [-] (code 8), ±2σ band."))]
+    return figs
 
 
-def _mask_invalid_friction(df: pd.DataFrame) -> pd.DataFrame:
-    """Friction estimates without a valid value become gaps (NaN) in the plots.
+def _mask_invalid_friction(df: pd.DataFrame, flagged: bool = False) -> pd.DataFrame:
+    """Friction estimates outside the chosen set become gaps (NaN) in the plots.
 
     The flag is the first ``est_*valid*_<w>`` column: boolean (True = valid), or the friction
     estimator's status code ``est_friction_valid_<w>`` (0 none, 1 initialising, 2 valid,
-    3 held, 4 no peak found): shown where 2, or 3 holding a valid event's estimate. A 'no peak'
-    estimate (lambda* = 1, sd = 1 by convention) and its hold are hidden: drawn, it reads as an
-    estimate of 1 with a band over the whole panel.
+    3 held, 4 no peak, 5 implausible, 8 wide interval; 6 and 7 reserved). Default: shown where
+    2, or 3 holding a valid event's estimate. ``flagged``: shown where 8 (an estimate with its
+    interval, flagged); the input frame itself when no sample is 8. A lower bound (4, 5;
+    sd = 1 by convention) is never drawn: drawn, it reads as an estimate with a band over the
+    whole panel.
     """
     valid_cols = [c for c in df.columns if c.startswith("est_") and "valid" in c]
     if not valid_cols:
@@ -501,7 +511,9 @@ def _mask_invalid_friction(df: pd.DataFrame) -> pd.DataFrame:
             continue
         flag = df[flags[0]].to_numpy()
         if flag.dtype == bool:
-            ok = flag
+            ok = ~flag & False if flagged else flag
+        elif flagged:
+            ok = flag == 8
         else:  # a hold (3) takes the status of the last event it holds
             held_from = pd.Series(np.where(flag == 3, np.nan, flag)).ffill().to_numpy()
             ok = (flag == 2) | ((flag == 3) & (held_from == 2))
@@ -510,6 +522,10 @@ def _mask_invalid_friction(df: pd.DataFrame) -> pd.DataFrame:
                 if name in df.columns:
                     out = df.copy() if out is None else out
                     out[name] = np.where(ok, df[name].to_numpy(dtype=float), np.nan)
+    if flagged and (out is None or all(
+            not np.isfinite(out[f"est_slip_peak_{w}"]).any()
+            for w in WHEELS if f"est_slip_peak_{w}" in out)):
+        return df
     return df if out is None else out
 
 

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
+from contactpatch.conventions import WHEELS
 from contactpatch.errors import InputError
 from contactpatch.estimators.friction_peak import config_for_log, estimate_friction_peak
 from contactpatch.estimators.speed import config_for_log as speed_config_for_log
@@ -56,12 +57,20 @@ def speed_for_friction(df: pd.DataFrame, meta: dict, options: EstimateOptions) -
         if "true_vx" not in df:
             raise InputError("--speed-source true needs bench truth 'true_vx'", channel="true_vx")
         return df["true_vx"].to_numpy(float)
+    return _estimated_speed(df, meta, options)[0]
+
+
+def _estimated_speed(df: pd.DataFrame, meta: dict, options: EstimateOptions):
+    """The estimated speed [m/s] and the speed guard's wheel-speed codes (n, 4) or None."""
     prev = getattr(options, "previous", None)
     if prev is not None and "est_vx" in prev:
-        return np.asarray(prev["est_vx"], dtype=float)
+        cols = [f"qual_omega_{w}" for w in WHEELS]
+        q = prev[cols].to_numpy() if all(c in prev for c in cols) else None
+        return np.asarray(prev["est_vx"], dtype=float), q
     # the speed estimator's tuning for the log's sensors (production: its ABS mode)
-    return estimate_speed(df, options.vehicle, speed_config_for_log(
-        meta, options.vehicle, compensations_on(meta, options))).vx
+    sp = estimate_speed(df, options.vehicle, speed_config_for_log(
+        meta, options.vehicle, compensations_on(meta, options)))
+    return sp.vx, sp.qual
 
 
 def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
@@ -82,10 +91,15 @@ def run(df: pd.DataFrame, meta: dict, options: EstimateOptions) -> pd.DataFrame:
         ``est_slip_peak_<w>``, ``est_mu_peak_<w>`` [-] with ``_sd`` and
         ``est_friction_valid_<w>``, one row per row of ``df``.
     """
-    v = speed_for_friction(df, meta, options)
+    # the speed guard's rejected wheel-speed samples never feed the friction fit
+    if getattr(options, "speed_source", "estimated") in ("estimated", None):
+        v, q = _estimated_speed(df, meta, options)
+    else:
+        v, q = speed_for_friction(df, meta, options), None
     config = config_for_log(meta)
     on = compensations_on(meta, options)
     if on != config.samples.compensate_attitude:
         samples = dataclasses.replace(config.samples, compensate_attitude=on, learn_offsets=on)
         config = dataclasses.replace(config, samples=samples)
-    return estimate_friction_peak(df, options.vehicle, config, speed=v).to_frame()
+    return estimate_friction_peak(df, options.vehicle, config, speed=v,
+                                  omega_qual=q).to_frame()
