@@ -301,4 +301,67 @@ def test_slip_model_spread_widens_and_demotes_but_never_narrows():
     short = lam * 0.5        # the peak not reached: the lower bound, sd 1
     out2 = slip_model_spread(tr, far, short)
     assert out2.status[-1] == 4 and out2.lam_star_sd[-1] == 1.0
-    assert out2.lam_star[-1] == pytest.approx(short.max() + tr.offset[-1])
+    # the output is the fit's lower bound (not the largest slip seen, which lies past the
+    # peak under the threshold ABS), and it lies below the truth
+    assert out2.lam_star[-1] == tr.lam_lb[-1] and out2.mu_star[-1] == tr.mu_lb[-1]
+    assert 0.0 < out2.lam_star[-1] <= lam_star and 0.0 < out2.mu_star[-1] <= mu_star
+
+
+def _brush_mu(lam, fz=4000.0, v=25.0, ck=80000.0, mu_s=1.1, mu_k0=1.0, mu_inf=0.8):
+    from contactpatch.tyre.brush import brush_force
+
+    return np.array([-brush_force(fz, -x, 0.0, v, ck, 1e5, mu_s, mu_k0, mu_inf, 10.0)[0] / fz
+                     for x in lam])
+
+
+def test_coverage_on_a_brush_truth_with_the_tir_priors():
+    """The coverage claim on a truth the estimator does not share: a brush curve (bench's
+    tyre/brush.py), the shape priors of the believed .tir at the load (not the truth's), white
+    noise 0.01 per sample. The 95 % interval covers the truth in at least 85 % of the valid
+    events, none valid beyond 4 sd, and the check is not empty (at least 10 valid of 30)."""
+    from contactpatch.estimators.friction_oe import shape_prior
+    from contactpatch.tyre.brush import brush_peak
+    from contactpatch.vehicle.params import load_vehicle
+
+    rng = np.random.default_rng(0)
+    c0, e0 = shape_prior(load_vehicle(), 4000.0)
+    cfg = OEConfig(c0=c0, e0=e0, sig_gain=0.0)
+    s_floor = 0.01 / math.sqrt(cfg.window)
+    z, codes = [], []
+    for _ in range(30):
+        ck = 80000.0 * rng.uniform(0.85, 1.15)
+        lam_star, mu_star = brush_peak(4000.0, 25.0, ck, 1e5, 1.1, 1.0, 0.8)
+        lam = abs_slip(lam_star)
+        mu = _brush_mu(lam, ck=ck) + 0.01 * rng.standard_normal(lam.size)
+        tr = identify_oe(lam, mu, mu, cfg, s_floor=s_floor)
+        codes.append(int(tr.status[-1]))
+        if tr.status[-1] == 2:
+            z.append((tr.lam_star[-1] - lam_star) / tr.lam_star_sd[-1])
+        else:   # flagged: a lower bound (4, 5) never above the truth
+            if tr.status[-1] in (4, 5):
+                assert tr.lam_star[-1] <= lam_star and tr.mu_star[-1] <= mu_star, tr
+    z = np.abs(np.array(z))
+    assert len(z) >= 10, codes
+    assert np.mean(z <= 2.0) >= 0.85 and z.max() < 4.0, (np.mean(z <= 2.0), z.max(), codes)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_lower_bound_lies_below_the_truth_when_the_abs_runs_past_the_peak(seed):
+    """The flagged lower bound (lam_lb, mu_lb: the output of 'no peak' and 'implausible') on
+    events that run past the peak (the threshold ABS, up to 1.3 lambda*) with noise 3x the
+    floor: never above the truth, while the largest slip seen (the old output) is 1.3 lambda*;
+    and a flagged estimate outputs exactly the bound."""
+    rng = np.random.default_rng(seed)
+    lam_star, mu_star = true_peak()
+    lam = abs_slip(lam_star)
+    mu = mf(lam) + 0.03 * rng.standard_normal(lam.size)
+    tr = identify_oe(lam, mu, 0.8 * mu, OEConfig(sig_gain=0.15), s_floor=0.01)
+    fitted = tr.status > 1
+    assert fitted.any()
+    assert np.all(tr.lam_lb[fitted] <= lam_star), (tr.lam_lb[fitted].max(), lam_star)
+    assert np.all(tr.mu_lb[fitted] <= mu_star), (tr.mu_lb[fitted].max(), mu_star)
+    assert tr.lam_lb[-1] > 0.3 * lam_star and tr.mu_lb[-1] > 0.5 * mu_star, tr   # informative
+    assert lam.max() > 1.2 * lam_star
+    flag = (tr.status == 4) | (tr.status == 5)
+    assert np.array_equal(tr.lam_star[flag], tr.lam_lb[flag])
+    assert np.array_equal(tr.mu_star[flag], tr.mu_lb[flag])
