@@ -2,12 +2,13 @@
 representative st-friction cases: straight braking under the threshold ABS, production sensors,
 estimated speed, method OE (the default of every log).
 
-The campaign's figures (48 cases, docs/friction_oe.md "Campaign figures") are the measurement;
+The campaign's figures (docs/friction_oe.md; docs/friction_oe.md "Campaign figures") are the measurement;
 these tests re-run one case each so that a change of the estimator shows here. Targets not
 met are strict xfails whose reason states the measured numbers.
 """
 
 import numpy as np
+import pandas.testing as pd_testing
 import pytest
 
 from contactpatch.studies.friction import friction_table
@@ -17,12 +18,16 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def dry_production():
+def dry_sim():
     from contactpatch.bench.simulate import simulate
 
-    sim = simulate("straight-braking", road="asphalt_dry", noise="production", seed=0,
-                   tyre_model="mf", speed_kph=90.0, abs="threshold")
-    return friction_table(sim.table, sim.meta, methods=("oe", "rls"))
+    return simulate("straight-braking", road="asphalt_dry", noise="production", seed=0,
+                    tyre_model="mf", speed_kph=90.0, abs="threshold")
+
+
+@pytest.fixture(scope="module")
+def dry_production(dry_sim):
+    return friction_table(dry_sim.table, dry_sim.meta, methods=("oe", "rls"))
 
 
 def _oe(data):
@@ -43,20 +48,67 @@ def test_oe_rows_carry_interval_and_validity_beside_lambda_star(dry_production):
 
 
 def test_no_valid_oe_estimate_beyond_3_sd_on_dry_production(dry_production):
-    """The trust rule on one case: a 'valid' OE estimate is never off by more than 3 sd."""
+    """The trust rule on one case: a 'valid' OE estimate is never off by more than 3 sd, and
+    every flagged lower bound ('no peak', 'implausible') lies at or below the truth (the
+    threshold ABS runs past the peak: the largest slip seen, the old output, lay 7-29 %
+    above it). Every row is one of the three kinds, so the check is never empty."""
     d = _oe(dry_production)
     v = d[d["valid"] == 1.0]
     assert ((v["lambda z"].abs() <= 3) & (v["mu z"].abs() <= 3)).all(), v
+    lb = d[d["status"].isin(["no peak", "implausible"])]
+    assert ((lb["lambda %"] <= 0) & (lb["mu %"] <= 0)).all(), lb[["wheel", "lambda %", "mu %"]]
+    wide = d[d["status"] == "wide interval"]
+    assert len(v) + len(lb) + len(wide) == len(d) == 4, d["status"]
+
+
+def test_the_speed_guards_rejected_samples_do_not_feed_the_friction_fit(dry_sim):
+    """A sign flip and a 1e12 value in omega_fl at t = 2.5 s (the speed guard rejects both,
+    qual_omega_fl != 0): the friction output is the same for both faults and for a missing
+    sample (the value never enters the fit), the other wheels equal the clean run's, and
+    where FL differs from the clean run it is not valid (flagged)."""
+    from contactpatch.estimators.friction_peak import config_for_log, estimate_friction_peak
+    from contactpatch.estimators.speed import config_for_log as speed_config
+    from contactpatch.estimators.speed import estimate_speed
+    from contactpatch.vehicle.params import load_vehicle
+
+    veh = load_vehicle()
+    df, meta = dry_sim.table, dry_sim.meta
+    cfg = config_for_log(meta)
+
+    def run(d):
+        sp = estimate_speed(d, veh, speed_config(meta, veh))
+        return estimate_friction_peak(d, veh, cfg, speed=sp.vx, omega_qual=sp.qual).to_frame(), sp
+
+    clean, _ = run(df)
+    k = int(np.searchsorted(df["t"].to_numpy(), 2.5))
+    outs = []
+    for val in (-df["omega_fl"].iloc[k], 1e12, np.nan):
+        d = df.copy()
+        d.loc[d.index[k], "omega_fl"] = val
+        f, sp = run(d)
+        assert sp.qual[k, 0] != 0, sp.qual[k]
+        outs.append(f)
+    for f in outs[1:]:
+        pd_testing.assert_frame_equal(f, outs[0])
+    f = outs[0]
+    for w in ("fr", "rl", "rr"):
+        cols = [c for c in f.columns if c.endswith(f"_{w}") or c.endswith(f"_{w}_sd")]
+        pd_testing.assert_frame_equal(f[cols], clean[cols])
+    diff = (f["est_slip_peak_fl"] != clean["est_slip_peak_fl"]).to_numpy()
+    assert not np.isin(f["est_friction_valid_fl"].to_numpy()[diff], (2, 3)).any()
 
 
 @pytest.mark.xfail(strict=True, reason=(
     "target: >= 80 % of events valid with median |lambda %| <= 3 and |mu %| <= 2 on dry "
-    "asphalt, production, MF truth. Measured on this case after the second pass (relaxed "
-    "slip widened by the kinematic fit's spread; 90 km/h, seed 0, estimated speed): no wheel "
-    "valid; FL, FR 'wide interval' (lambda* -11.5 / -10.4 %, sd 18.6 / 10.2 %; mu* +7.7 / "
-    "+7.1 %), RL, RR 'no peak' (lower bound +28.3 / +25.8 %). Over four grip surfaces (16 "
-    "events, MF): median |lambda %| 18.8 (first pass 24.8), |mu %| 7.4 (5.7), 0 of 16 valid "
-    "(docs/friction_oe.md, 'Second pass')."))
+    "asphalt, production, MF truth. Measured on this case (90 km/h, seed 0, the ABS-mode "
+    "speed estimate: RMS 0.79 % under braking; relaxed slip widened by the kinematic fit's "
+    "spread; the lower bound of 'no peak' from the window means): no wheel valid, all four "
+    "'no peak'. FL, FR: the fit puts lambda* at 0.178 / 0.190 against 0.15 (+19 / +27 %, "
+    "shape E at 0.89), the largest slip seen 0.156 is below 0.9 of it, so 'not reached'; "
+    "output = the lower bound, lambda -45.4 / -42.7 %, mu -28.6 / -28.1 %; RL, RR lower bound "
+    "lambda -61.9 / -85.8 %, mu -46.8 / -70.9 %. Over four grip surfaces (16 events, MF): 0 "
+    "valid, 15 'no peak' (every bound below the truth), 1 'wide interval' (|z| 0.7) "
+    "(docs/friction_oe.md, 'Third pass')."))
 def test_target_valid_share_and_accuracy_on_dry_production(dry_production):
     d = _oe(dry_production)
     assert d["valid"].mean() >= 0.8, d[["wheel", "status", "lambda %", "mu %"]]
