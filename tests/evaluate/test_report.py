@@ -339,3 +339,50 @@ def test_friction_plot_hides_no_peak_estimates_and_their_holds():
     assert (np.isfinite(out["est_slip_peak_fl_sd"]) == expect).all()
     assert (np.isfinite(out["est_mu_peak_fl"]) == expect).all()
     assert (df["est_slip_peak_fl"] == 0.1).all(), "the input table was modified"
+
+
+def test_friction_plot_draws_wide_interval_estimates_flagged_with_their_band():
+    """A 'wide interval' estimate (code 8: peak reached, interval wider than the tolerance)
+    is not hidden: it goes to a second, FLAGGED figure with its sd (the band), apart from
+    the valid estimates; lower bounds (4) are in neither; without any 8 no flagged figure."""
+    flag = np.array([1, 8, 8, 2, 3, 4, 8], dtype=np.int8)
+    n = flag.size
+    df = pd.DataFrame({"t": np.arange(n) * 0.005, "est_friction_valid_fl": flag,
+                       "est_slip_peak_fl": np.full(n, 0.1), "est_slip_peak_fl_sd": np.full(n, 0.02),
+                       "est_mu_peak_fl": np.full(n, 1.0), "est_mu_peak_fl_sd": np.full(n, 0.1),
+                       "true_slip_peak_fl": np.full(n, 0.12), "true_mu_peak_fl": np.full(n, 1.1)})
+    wide = rp._mask_invalid_friction(df, flagged=True)
+    shown = np.isfinite(wide["est_slip_peak_fl"].to_numpy())
+    assert (shown == (flag == 8)).all(), shown
+    assert (np.isfinite(wide["est_slip_peak_fl_sd"]) == (flag == 8)).all()
+    valid = np.isfinite(rp._mask_invalid_friction(df)["est_slip_peak_fl"].to_numpy())
+    assert not (valid & shown).any()
+    figs = rp._friction_section(df, set(), False)
+    assert len(figs) == 4 and all(f is not None for f in figs), figs
+    assert "FLAGGED" in str(figs[2].caption) and "±2σ" in str(figs[2].caption)
+    none8 = df.assign(est_friction_valid_fl=np.where(flag == 8, 4, flag).astype(np.int8))
+    assert len(rp._friction_section(none8, set(), False)) == 2
+
+
+def test_friction_table_and_compact_view_put_sd_and_validity_beside_lambda_star():
+    """The Tables 8.4/8.5 row: lambda sd %, valid, lambda z right after lambda*_hat, mu sd %
+    after mu*_hat; the compact view (cli/_tables.py) shows lambda*_hat, its sd and valid."""
+    from contactpatch.cli._tables import compact_columns
+    from contactpatch.estimators.friction_peak import STATUS
+    from contactpatch.evaluate.friction import event_row, friction_metric_table
+
+    n = 50
+    df = pd.DataFrame({"true_slip_peak_fl": np.full(n, 0.15), "true_mu_peak_fl": np.full(n, 1.1)})
+    row = event_row(df, "fl", np.arange(n), np.full(n, 0.14), np.full(n, 1.0),
+                    np.full(n, 8), abs_sample=0, end="release", ts=0.005, abs_threshold=0.2,
+                    status_names=STATUS, lam_sd=np.full(n, 0.03), mu_sd=np.full(n, 0.1))
+    keys = list(row)
+    i = keys.index("lambda*_hat")
+    assert keys[i + 1:i + 4] == ["lambda sd %", "valid", "lambda z"], keys
+    assert keys[keys.index("mu*_hat") + 1] == "mu sd %", keys
+    assert row["valid"] == 0.0 and row["status"] == "wide interval"
+    data = pd.DataFrame([{"scenario": "s", "run": 0, "v": "estimated", "wheel": "fl",
+                          "method": "OE", **row}])
+    cols = [str(c) for c in compact_columns(friction_metric_table(data))]
+    for c in ("lambda*_hat", "lambda sd %", "valid", "status"):
+        assert c in cols, cols

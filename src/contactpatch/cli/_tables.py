@@ -28,7 +28,7 @@ HEADLINES: dict[str, tuple[str, ...]] = {
                r"^(Fx|Fy)[^%]*NRMSE %$"),
     # Savaresi & Tanelli Tables 8.4/8.5: lambda* and its estimate, the error; mu* likewise;
     # the interval (sd) and the validity beside every estimate
-    "friction": (r"^lambda %$", r"^mu %$", r"^lambda\*_hat$", r"^lambda sd %$", r"^valid$",
+    "friction": (r"^lambda\*_hat$", r"^lambda sd %$", r"^valid$", r"^lambda %$", r"^mu %$",
                  r"^mu\*_hat$", r"^mu sd %$", r"^true lambda\*$", r"^true mu\*$"),
     # the speed target is stated in % of speed during ABS braking
     "speed": (r"^rms v error \[%\]$", r"^max \|v error\| \[%\]$",
