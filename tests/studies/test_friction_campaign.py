@@ -2,7 +2,7 @@
 representative st-friction cases: straight braking under the threshold ABS, production sensors,
 estimated speed, method OE (the default of every log).
 
-The campaign's figures (docs/friction_oe.md; docs/friction_oe.md "Campaign figures") are the measurement;
+The campaign's figures (docs/friction_oe.md, "Third pass") are the measurement;
 these tests re-run one case each so that a change of the estimator shows here. Targets not
 met are strict xfails whose reason states the measured numbers.
 """
@@ -131,3 +131,31 @@ def test_calibration_table_counts_and_wilson_interval():
     assert t.loc["low", "valid share"] == 0.0
     lo, hi = wilson(19, 20)
     assert abs(lo - 0.7639) < 1e-3 and abs(hi - 0.9911) < 1e-3, (lo, hi)
+
+
+def test_the_oe_interval_is_not_narrower_than_the_events_cramer_rao_bound():
+    """The floor of the interval is the event's Cramér-Rao bound (its mean estimated load and
+    speed, not the static load at 25 m/s): on a Burckhardt-tyre log with the paper noise (the
+    bound's own reading of it, studies/friction_bound.py), the sd of lambda* of every wheel's
+    pooled OE event that carries an interval is at least the bound of that event's rows."""
+    from contactpatch.bench.simulate import simulate
+    from contactpatch.estimators.friction_peak import config_for_log, identify_log
+    from contactpatch.studies.friction_bound import lambda_star_bound
+    from contactpatch.vehicle.params import load_vehicle
+
+    sim = simulate("straight-braking", road="asphalt_dry", noise="paper", seed=0,
+                   tyre_model="burckhardt", speed_kph=90.0, abs="threshold")
+    df, meta = sim.table, sim.meta
+    res = identify_log(df, load_vehicle(), df["true_vx"].to_numpy(), config_for_log(meta))
+    checked = 0
+    for ev in res.events:
+        if ev.track is None or ev.track.lam_star_sd[-1] >= 1.0:
+            continue
+        w = ("fl", "fr", "rl", "rr")[ev.wheel]
+        step = int(res.samples.index[1] - res.samples.index[0])
+        i0 = int(res.samples.index[ev.start]) - step + 1
+        i1 = int(res.samples.index[ev.stop - 1]) + 1
+        crb = lambda_star_bound(df, meta, w, event_rows=(i0, i1))
+        assert ev.track.lam_star_sd[-1] >= crb["sd"], (w, ev.track.lam_star_sd[-1], crb)
+        checked += 1
+    assert checked >= 1
