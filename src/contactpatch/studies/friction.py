@@ -84,7 +84,8 @@ def speed_sources(df: pd.DataFrame, meta: dict, vehicle: VehicleParams) -> dict[
 
 def event_rows(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray, method: str,
                wheels: Sequence[str] = WHEELS,
-               options: FrictionPeakConfig | None = None) -> list[dict]:
+               options: FrictionPeakConfig | None = None,
+               omega_qual: np.ndarray | None = None) -> list[dict]:
     """One scored row per wheel (its first braking event with an estimate).
 
     Parameters
@@ -101,6 +102,8 @@ def event_rows(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray, meth
         Wheels to report.
     options : FrictionPeakConfig or None
         Estimator settings (default settings when None); ``method`` overrides its method.
+    omega_qual : numpy.ndarray of int, shape (n, 4), optional [-]
+        The speed guard's wheel-speed codes (``identify_log``: a rejected sample is missing).
 
     Returns
     -------
@@ -109,7 +112,7 @@ def event_rows(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray, meth
     """
     base = options or FrictionPeakConfig()
     opt = dataclasses.replace(base, method=method)
-    res = identify_log(df, vehicle, speed, opt)
+    res = identify_log(df, vehicle, speed, opt, omega_qual=omega_qual)
     ts = 1.0 / opt.samples.rate_hz
     rows = []
     done = set()
@@ -157,9 +160,17 @@ def friction_table(df: pd.DataFrame, meta: dict,
     vp = vehicle_from_meta(meta)
     options = options or config_for_log(meta)
     rows = []
+    q = None
+    if "est_vx" not in df and not all(f"qual_omega_{w}" in df for w in WHEELS):
+        # the speed guard's rejected wheel-speed samples never feed the friction fit (a log
+        # with qual_omega_<w> columns passes them itself)
+        from contactpatch.estimators.speed import config_for_log as speed_config
+        from contactpatch.estimators.speed import estimate_speed
+
+        q = estimate_speed(df, vp, speed_config(meta, vp)).qual
     for src, speed in speed_sources(df, meta, vp).items():
         for m in methods:
-            for r in event_rows(df, vp, speed, m, wheels, options):
+            for r in event_rows(df, vp, speed, m, wheels, options, omega_qual=q):
                 rows.append({"run": label or road_name(meta), "v": src, **r})
     return pd.DataFrame(rows)
 
