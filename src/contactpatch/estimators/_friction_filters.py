@@ -60,3 +60,24 @@ def _sensor_lowpass(a: np.ndarray, fin: np.ndarray, fs: float, fc: float) -> np.
     if not complete:
         out[~fin] = np.nan
     return out
+
+
+def without_rejected(df, omega: np.ndarray, omega_qual) -> np.ndarray:
+    """The wheel speeds [rad/s] with the speed guard's rejected samples missing (NaN).
+
+    ``omega_qual`` (n, 4) int codes, 0 used (default: the log's ``qual_omega_<w>`` columns when
+    present, else every sample used): a rejected sample (a jump, a sign flip, a CAN-invalid
+    value) is held and bridged by the filters, flagged, never in an event.
+    """
+    from contactpatch.conventions import WHEELS
+    from contactpatch.errors import InputError
+
+    if omega_qual is None and all(f"qual_omega_{w}" in df for w in WHEELS):
+        omega_qual = df[[f"qual_omega_{w}" for w in WHEELS]].to_numpy()
+    if omega_qual is None:
+        return omega
+    q = np.asarray(omega_qual)
+    if q.shape != omega.shape:
+        raise InputError(f"omega_qual must be (rows, 4) = {omega.shape}, got {q.shape}",
+                         channel="qual_omega")
+    return np.where(q != 0, np.nan, omega)

@@ -517,8 +517,7 @@ def _lower_bound(cfg, wl, wa, wb, p, s2, tau, last):
     (the expected maximum of m Gaussian windows plus 2 sd), so mu_LB <= mu(lambda_j) <= mu*.
     lambda_LB = the smallest window slip (offset-corrected, less 2 SIG_D) whose friction
     reaches mu_LB: the curve rises up to lambda*, so a slip reaching a level below mu* lies
-    at or below lambda* unless the data skipped every rising-side window above the level.
-    Past the peak (the threshold ABS runs past it) the largest slip seen is no bound; this is.
+    at or below lambda* (the largest slip seen is no bound: the threshold ABS passes the peak).
     """
     m = wl.shape[0]
     glo = max(p[4] * (1.0 - 2.0 * cfg[Cfg.SIG_G]), 0.0)

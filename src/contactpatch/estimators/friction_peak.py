@@ -22,15 +22,15 @@ Methods (``FrictionPeakConfig.method``):
   multi-started on the th2 grid), then recursive ML (Gauss-Newton RPEM) with projection onto
   th1 in [0.02, 2], th2 in [3, 400], th3 in [0, 1] ([ST] §8.3).
 
-Per sample: lam*, mu*, their standard deviations (delta method on the parameter covariance
-scaled by the residual variance) and a status (``STATUS``): 1 initialising (the first
-``n_init`` samples), 2 valid, 4 no peak (the fitted curve has no peak inside (0, 1), or it lies
-beyond 3 x the largest slip seen), 5 implausible (mu* outside [mu_seen/3, min(3 mu_seen, 2)]).
-A no-peak or implausible estimate outputs a flagged lower bound with sd 1, never its
-extrapolation. On the log's rows (:meth:`FrictionPeakResult.to_frame`): 0 no estimate yet (the
-fill 0 with sd ``FILL_SD`` = 1), 3 held (the final estimate of the last completed event, which
-was valid); a hold keeps the status of what it holds. The est columns never contain NaN.
-Measurements behind these choices: docs/notes/friction_peak.md.
+Per sample: lam*, mu*, their standard deviations (delta method on the parameter covariance scaled
+by the residual variance) and a status (``STATUS``): 1 initialising (the first ``n_init`` samples),
+2 valid, 4 no peak (the fitted curve has no peak inside (0, 1), or it lies beyond 3 x the largest
+slip seen), 5 implausible (mu* outside [mu_seen/3, min(3 mu_seen, 2)]). A no-peak or implausible
+estimate outputs a flagged lower bound with sd 1, never its extrapolation. On the log's rows
+(:meth:`FrictionPeakResult.to_frame`): 0 no estimate yet (the fill 0 with sd ``FILL_SD`` = 1), 3
+held (the final estimate of the last completed event, which was valid); a hold keeps the status of
+what it holds. The est columns never contain NaN. Measurements behind these choices:
+docs/notes/friction_peak.md.
 """
 
 from __future__ import annotations
@@ -59,6 +59,7 @@ from contactpatch.estimators._friction_config import (
     _noise,
     min_event_samples,
 )
+from contactpatch.estimators._friction_filters import without_rejected
 from contactpatch.estimators._friction_hold import FILL, FILL_SD, hold_tracks
 from contactpatch.estimators._layout import plain
 from contactpatch.estimators._peak_kernels import Out, Status
@@ -164,9 +165,8 @@ class FrictionPeakEstimator:
     state : FrictionPeakEventState, optional
         Continue an event from a state taken from :attr:`state` (default: a new event).
     fz, speed : float, optional [N], [m/s]
-        Method "oe": the event's mean load and speed, which set the floor of the interval
-        (``friction_oe.noise_floor``, the Cramer-Rao floor of the event); default the
-        vehicle's mean static wheel load (``vehicle`` or the sedan) and 25 m/s.
+        Method "oe": the event's mean load and speed (the floor, ``friction_oe.noise_floor``);
+        default the mean static wheel load and 25 m/s.
     """
 
     def __init__(self, vehicle: VehicleParams | None = None,
@@ -186,9 +186,8 @@ class FrictionPeakEstimator:
 
             vp = load_vehicle() if vehicle is None else vehicle
             fz = vp.m * 9.80665 / 4.0 if fz is None else float(fz)
-            floor = noise_floor(self._config.oe, vp.jw, vp.rw, fz,
-                                1.0 / self._config.samples.rate_hz,
-                                25.0 if speed is None else float(speed))
+            floor = noise_floor(self._config.oe, vp.jw, vp.rw, fz, 1.0 / self._config.samples
+                                .rate_hz, 25.0 if speed is None else float(speed))
             self._oe_k = _peak_oe
             self._oe_cfg = _packed(self._config.oe, floor)
             self._out = np.zeros((1, int(_peak_oe.OutOE.SIZE)))
@@ -419,9 +418,8 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
     state : FrictionPeakState, optional
         Estimates held from a previous log (``result.state``).
     omega_qual : numpy.ndarray of int, shape (n, 4), optional [-]
-        The speed estimator's wheel-speed codes (``qual_omega_<w>``: 0 used); a sample it
-        rejected (code != 0) is missing here too (bridged, never fitted). Default: the log's
-        ``qual_omega_<w>`` columns when present, else every sample used.
+        The speed guard's wheel-speed codes (``qual_omega_<w>``, 0 used; default the log's
+        columns if any): a rejected sample is missing (bridged, never fitted).
 
     Returns
     -------
@@ -445,17 +443,7 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
              *wheel_channels("brake_torque"), *wheel_channels("drive_torque")]
     a = channel_matrix(df, names, missing="zeros")
     t = a[:, 0]
-    omega, brake, drive = a[:, 4:8], a[:, 8:12], a[:, 12:16]
-    if omega_qual is None and all(f"qual_omega_{w}" in df for w in WHEELS):
-        omega_qual = df[[f"qual_omega_{w}" for w in WHEELS]].to_numpy()
-    if omega_qual is not None:
-        q = np.asarray(omega_qual)
-        if q.shape != omega.shape:
-            raise InputError(f"omega_qual must be (rows, 4) = {omega.shape}, got {q.shape}",
-                             channel="qual_omega")
-        # the speed guard's rejected samples (a jump, a sign flip, a CAN invalid value) are
-        # missing: held and bridged by the filters, flagged, never in an event
-        omega = np.where(q != 0, np.nan, omega)
+    omega, brake, drive = without_rejected(df, a[:, 4:8], omega_qual), a[:, 8:12], a[:, 12:16]
     speed = np.asarray(speed, dtype=float)
     ax = a[:, 1] if "ax" in df else (np.gradient(speed, t) if len(t) > 1 else a[:, 1])
     ay, yaw = a[:, 2], a[:, 3]
@@ -517,10 +505,8 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
         oe = dataclasses.replace(config.oe, c0=c0, e0=e0, sig_gain=float(gain_sd[w]))
         hit = np.nonzero(lam >= config.abs_threshold)[0]
         abs_sample = int(hit[0]) + 1 if len(hit) else 0
-        # the floor of the event's Cramer-Rao bound: its mean estimated load and speed (the
-        # wheel-speed noise is relative; a light rear wheel under braking has the larger floor)
-        floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(np.mean(s.fz[sl, w])), dt,
-                            max(float(np.mean(s.v[sl])), 1.0))
+        fz_ev, v_ev = float(np.mean(s.fz[sl, w])), max(float(np.mean(s.v[sl])), 1.0)
+        floor = noise_floor(oe, vehicle.jw, vehicle.rw, fz_ev, dt, v_ev)  # the event's CR floor
         track = identify_oe(lam, mu, mb, oe, floor, nmax=config.samples.pool_samples)
         if lam_alt is not None:
             alt = identify_oe(lam_alt[sl, w], mu, mb, oe, floor,
@@ -558,8 +544,7 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
     speed : numpy.ndarray, shape (n,), optional [m/s]
         Vehicle speed, ISO 8855 x; default the speed estimator's ``estimate_speed(df, vehicle)``.
     omega_qual : numpy.ndarray of int, shape (n, 4), optional [-]
-        The speed estimator's wheel-speed codes (:func:`identify_log`); with ``speed`` None,
-        those of the speed estimate computed here.
+        As :func:`identify_log` (default with ``speed`` None: the speed estimate's codes).
 
     Returns
     -------
@@ -578,8 +563,7 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
         from contactpatch.estimators.speed import estimate_speed
 
         sp = estimate_speed(df, vehicle)
-        speed = sp.vx
-        omega_qual = sp.qual if omega_qual is None else omega_qual
+        speed, omega_qual = sp.vx, sp.qual if omega_qual is None else omega_qual
     return identify_log(df, vehicle, speed, config, state=state, omega_qual=omega_qual)
 
 
