@@ -209,6 +209,15 @@ def oe_speed() -> None:
     print(f"   RLS step  {1e6 * t_rls:8.1f} us per wheel-sample (the seed's bank, 96 filters)")
     print(f"   OE  batch {1e3 * t_batch:8.2f} ms per event ({1e6 * t_batch / n:.1f} us per "
           "sample, no Python per sample)")
+    # the average hides the refit: every 40th sample refits the pooled event
+    est, per = WheelDynamicsPeakEstimator(nmax=260), np.empty(n)
+    for k in range(n):
+        t0 = time.perf_counter()
+        est.step(lam[k], mu[k], mu[k])
+        per[k] = time.perf_counter() - t0
+    refit = per[39::40]
+    print(f"   OE  step  median {1e6 * np.median(per):.1f} us, refit sample mean "
+          f"{1e6 * refit.mean():.0f} us, worst {1e6 * per.max():.0f} us (the worst case)")
     vp = load_vehicle()
     sim = simulate("straight-braking", road="asphalt_dry", noise="production",
                    abs="threshold", speed_kph=100.0)
