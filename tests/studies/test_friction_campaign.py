@@ -61,6 +61,20 @@ def test_no_valid_oe_estimate_beyond_3_sd_on_dry_production(dry_production):
     assert len(v) + len(lb) + len(wide) == len(d) == 4, d["status"]
 
 
+def test_valid_oe_estimates_on_paper_noise_are_within_3_sd_and_exist():
+    """The trust rule where 'valid' is given (paper noise, dry concrete, MF truth, 90 km/h,
+    seed 0: measured RL, RR valid, lambda -0.2 / -1.8 %, |z| <= 0.35): the valid set is not
+    empty and no valid estimate is off by more than 3 sd (lambda and mu)."""
+    from contactpatch.bench.simulate import simulate
+
+    sim = simulate("straight-braking", road="concrete_dry", noise="paper", seed=0,
+                   tyre_model="mf", speed_kph=90.0, abs="threshold")
+    d = _oe(friction_table(sim.table, sim.meta, methods=("oe",)))
+    v = d[d["valid"] == 1.0]
+    assert len(v) >= 1, d[["wheel", "status", "lambda %", "lambda z"]]
+    assert ((v["lambda z"].abs() <= 3) & (v["mu z"].abs() <= 3)).all(), v
+
+
 def test_the_speed_guards_rejected_samples_do_not_feed_the_friction_fit(dry_sim):
     """A sign flip and a 1e12 value in omega_fl at t = 2.5 s (the speed guard rejects both,
     qual_omega_fl != 0): the friction output is the same for both faults and for a missing
