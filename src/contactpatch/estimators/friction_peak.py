@@ -22,15 +22,15 @@ Methods (``FrictionPeakConfig.method``):
   multi-started on the th2 grid), then recursive ML (Gauss-Newton RPEM) with projection onto
   th1 in [0.02, 2], th2 in [3, 400], th3 in [0, 1] ([ST] §8.3).
 
-Per sample: lam*, mu*, their standard deviations (delta method on the parameter covariance
-scaled by the residual variance) and a status (``STATUS``): 1 initialising (the first
-``n_init`` samples), 2 valid, 4 no peak (the fitted curve has no peak inside (0, 1), or it lies
-beyond 3 x the largest slip seen), 5 implausible (mu* outside [mu_seen/3, min(3 mu_seen, 2)]).
-A no-peak or implausible estimate outputs a flagged lower bound with sd 1, never its
-extrapolation. On the log's rows (:meth:`FrictionPeakResult.to_frame`): 0 no estimate yet (the
-fill 0 with sd ``FILL_SD`` = 1), 3 held (the final estimate of the last completed event, which
-was valid); a hold keeps the status of what it holds. The est columns never contain NaN.
-Measurements behind these choices: docs/notes/friction_peak.md.
+Per sample: lam*, mu*, their standard deviations (delta method on the parameter covariance scaled
+by the residual variance) and a status (``STATUS``): 1 initialising (the first ``n_init`` samples),
+2 valid, 4 no peak (the fitted curve has no peak inside (0, 1), or it lies beyond 3 x the largest
+slip seen), 5 implausible (mu* outside [mu_seen/3, min(3 mu_seen, 2)]). A no-peak or implausible
+estimate outputs a flagged lower bound with sd 1, never its extrapolation. On the log's rows
+(:meth:`FrictionPeakResult.to_frame`): 0 no estimate yet (the fill 0 with sd ``FILL_SD`` = 1), 3
+held (the final estimate of the last completed event, which was valid); a hold keeps the status of
+what it holds. The est columns never contain NaN. Measurements behind these choices:
+docs/notes/friction_peak.md.
 """
 
 from __future__ import annotations
@@ -59,6 +59,7 @@ from contactpatch.estimators._friction_config import (
     _noise,
     min_event_samples,
 )
+from contactpatch.estimators._friction_filters import without_rejected
 from contactpatch.estimators._friction_hold import FILL, FILL_SD, hold_tracks
 from contactpatch.estimators._layout import plain
 from contactpatch.estimators._peak_kernels import Out, Status
@@ -163,11 +164,15 @@ class FrictionPeakEstimator:
         Settings; default :class:`FrictionPeakConfig`.
     state : FrictionPeakEventState, optional
         Continue an event from a state taken from :attr:`state` (default: a new event).
+    fz, speed : float, optional [N], [m/s]
+        Method "oe": the event's mean load and speed (the floor, ``friction_oe.noise_floor``);
+        default the mean static wheel load and 25 m/s.
     """
 
     def __init__(self, vehicle: VehicleParams | None = None,
                  config: FrictionPeakConfig | None = None,
-                 state: FrictionPeakEventState | None = None) -> None:
+                 state: FrictionPeakEventState | None = None,
+                 fz: float | None = None, speed: float | None = None) -> None:
         if isinstance(vehicle, FrictionPeakConfig):
             raise TypeError("FrictionPeakEstimator(vehicle, config): pass the config as config=")
         self._config = _check_config(config)
@@ -177,10 +182,14 @@ class FrictionPeakEstimator:
         self._oe = self._config.method == "oe"
         if self._oe:    # the (lam, mu) face of the wheel-dynamics fit (friction_oe.py)
             from contactpatch.estimators import _peak_oe
-            from contactpatch.estimators.friction_oe import _packed
+            from contactpatch.estimators.friction_oe import _packed, noise_floor
 
+            vp = load_vehicle() if vehicle is None else vehicle
+            fz = vp.m * 9.80665 / 4.0 if fz is None else float(fz)
+            floor = noise_floor(self._config.oe, vp.jw, vp.rw, fz, 1.0 / self._config.samples
+                                .rate_hz, 25.0 if speed is None else float(speed))
             self._oe_k = _peak_oe
-            self._oe_cfg = _packed(self._config.oe, 0.01)
+            self._oe_cfg = _packed(self._config.oe, floor)
             self._out = np.zeros((1, int(_peak_oe.OutOE.SIZE)))
             self._zero = np.zeros(1)
         self.reset()
@@ -388,7 +397,8 @@ class FrictionPeakResult:
 
 def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
                  config: FrictionPeakConfig | None = None, radius: np.ndarray | None = None,
-                 state: FrictionPeakState | None = None) -> FrictionPeakResult:
+                 state: FrictionPeakState | None = None,
+                 omega_qual: np.ndarray | None = None) -> FrictionPeakResult:
     """Friction samples, braking events and lambda*/mu* tracks of every wheel of one log.
 
     Parameters
@@ -407,6 +417,9 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
         Rolling radius per wheel; default ``vehicle.rw``.
     state : FrictionPeakState, optional
         Estimates held from a previous log (``result.state``).
+    omega_qual : numpy.ndarray of int, shape (n, 4), optional [-]
+        The speed guard's wheel-speed codes (``qual_omega_<w>``, 0 used; default the log's
+        columns if any): a rejected sample is missing (bridged, never fitted).
 
     Returns
     -------
@@ -430,7 +443,7 @@ def identify_log(df: pd.DataFrame, vehicle: VehicleParams, speed: np.ndarray,
              *wheel_channels("brake_torque"), *wheel_channels("drive_torque")]
     a = channel_matrix(df, names, missing="zeros")
     t = a[:, 0]
-    omega, brake, drive = a[:, 4:8], a[:, 8:12], a[:, 12:16]
+    omega, brake, drive = without_rejected(df, a[:, 4:8], omega_qual), a[:, 8:12], a[:, 12:16]
     speed = np.asarray(speed, dtype=float)
     ax = a[:, 1] if "ax" in df else (np.gradient(speed, t) if len(t) > 1 else a[:, 1])
     ay, yaw = a[:, 2], a[:, 3]
@@ -475,9 +488,6 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
         shape_prior,
         slip_model_spread,
     )
-    from contactpatch.vehicle.loads import wheel_loads
-
-    fz0 = wheel_loads(vehicle, np.zeros(1), np.zeros(1))[0]
     dt = 1.0 / config.samples.rate_hz
     gain, gain_sd = np.ones(4), np.full(4, config.oe.sig_gain)
     if config.oe.gain_balance and not config.oe.fit_gain:
@@ -495,7 +505,8 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
         oe = dataclasses.replace(config.oe, c0=c0, e0=e0, sig_gain=float(gain_sd[w]))
         hit = np.nonzero(lam >= config.abs_threshold)[0]
         abs_sample = int(hit[0]) + 1 if len(hit) else 0
-        floor = noise_floor(oe, vehicle.jw, vehicle.rw, float(fz0[ev.wheel]), dt)
+        fz_ev, v_ev = float(np.mean(s.fz[sl, w])), max(float(np.mean(s.v[sl])), 1.0)
+        floor = noise_floor(oe, vehicle.jw, vehicle.rw, fz_ev, dt, v_ev)  # the event's CR floor
         track = identify_oe(lam, mu, mb, oe, floor, nmax=config.samples.pool_samples)
         if lam_alt is not None:
             alt = identify_oe(lam_alt[sl, w], mu, mb, oe, floor,
@@ -513,7 +524,8 @@ def _identify_log_oe(s: FrictionSamples, vehicle: VehicleParams, config: Frictio
 def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = None,
                            config: FrictionPeakConfig | None = None,
                            state: FrictionPeakState | None = None,
-                           speed: np.ndarray | None = None) -> FrictionPeakResult:
+                           speed: np.ndarray | None = None,
+                           omega_qual: np.ndarray | None = None) -> FrictionPeakResult:
     """lambda*, mu* of every wheel over a whole log (batch face; see :func:`identify_log`).
 
     Parameters
@@ -531,6 +543,8 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
         3/4/5) until this log gives new ones. The signal filters start afresh.
     speed : numpy.ndarray, shape (n,), optional [m/s]
         Vehicle speed, ISO 8855 x; default the speed estimator's ``estimate_speed(df, vehicle)``.
+    omega_qual : numpy.ndarray of int, shape (n, 4), optional [-]
+        As :func:`identify_log` (default with ``speed`` None: the speed estimate's codes).
 
     Returns
     -------
@@ -548,8 +562,9 @@ def estimate_friction_peak(df: pd.DataFrame, vehicle: VehicleParams | None = Non
     if speed is None:
         from contactpatch.estimators.speed import estimate_speed
 
-        speed = estimate_speed(df, vehicle).vx
-    return identify_log(df, vehicle, speed, config, state=state)
+        sp = estimate_speed(df, vehicle)
+        speed, omega_qual = sp.vx, sp.qual if omega_qual is None else omega_qual
+    return identify_log(df, vehicle, speed, config, state=state, omega_qual=omega_qual)
 
 
 def config_for_log(meta: dict | None) -> FrictionPeakConfig:
