@@ -43,10 +43,15 @@ _PKG = Path(__file__).resolve().parent.parent
 # The modules (relative to the package) whose kernels a command compiles, the heavy ones first.
 # A command absent here compiles nothing (help, manoeuvres, tyre show, report of a table ...).
 _BENCH = ("bench/integrate.py", "vehicle/model.py", "tyre/_mf_wheels4.py", "tyre/_mf_kernels.py",
-          "bench/controllers.py", "vehicle/loads.py", "bench/simulate.py")
-_ESTIMATE = ("estimators/_forces_kernels.py", "estimators/_speed_kernels.py",
-             "estimators/_peak_kernels.py", "estimators/friction_samples.py",
-             "estimators/rls.py", "estimators/svf.py", "estimators/_conditioning.py")
+          "bench/controllers.py", "vehicle/loads.py", "bench/_log_table.py",
+          "bench/_peak_table.py")
+_ESTIMATE = ("estimators/_forces_kernels.py", "estimators/_forces_trust.py",
+             "estimators/_speed_kernels.py", "estimators/_speed_kf.py",
+             "estimators/_speed_brake.py", "estimators/_peak_kernels.py",
+             "estimators/_peak_oe.py", "estimators/friction_samples.py",
+             "estimators/_friction_filters.py", "estimators/rls.py", "estimators/svf.py",
+             "estimators/_conditioning.py", "estimators/_plausibility.py",
+             "estimators/parameters.py")
 _SMART = ("estimators/smart_tyre/_kernels.py",)
 COMMAND_MODULES: dict[str, tuple[str, ...]] = {
     "simulate": _BENCH,
