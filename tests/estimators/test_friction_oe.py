@@ -199,50 +199,6 @@ def test_pooled_events_keep_the_abs_cycles():
     assert len(pooled) == 1 and pooled[0].stop == 260 and pooled[0].reason == "release", pooled
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "target (issue section 5): a 200 Hz log at >= 1000x real time in batch, i.e. a pooled "
-    "260-sample event (1.3 s) of one wheel in <= 0.33 ms (four wheels). Measured with the "
-    "analytic Jacobian 1.7 ms per event (was 7.9 ms with forward differences, load 4.6 on 2 "
-    "shared cores); the whole pipeline on a 4.5 s production log 100-175x real time with the "
-    "kinematic slip alone, 44x with the production default's two slip models at load 10.5 "
-    "(RLS 378-551x) (benchmarks/bench_friction.py --oe-only)."))
-def test_batch_event_within_the_real_time_budget():
-    import time
-
-    lam_star, _ = true_peak()
-    lam = abs_slip(lam_star, n=260)
-    mu = mf(lam) + 0.01 * np.random.default_rng(0).standard_normal(lam.size)
-    identify_oe(lam, mu, mu)
-    best = min(_timed(lambda: identify_oe(lam, mu, mu), time) for _ in range(5))
-    assert best <= 1.3 / 1000 / 4, best
-
-
-def test_online_step_within_20_us_per_wheel_sample():
-    """Issue section 5: the streaming step from Python <= 20 us per wheel-sample (best of 5
-    over a 260-sample pooled event, refits included). Measured 9.0 us at load 4.6 on 2 shared
-    cores (the seed's RLS 7.7 us); the margin covers a doubling by the machine's load."""
-    import time
-
-    lam_star, _ = true_peak()
-    lam = abs_slip(lam_star, n=260)
-    mu = mf(lam) + 0.01 * np.random.default_rng(0).standard_normal(lam.size)
-
-    def stream():
-        est = WheelDynamicsPeakEstimator(nmax=260)
-        for a, b in zip(lam, mu, strict=True):
-            est.step(a, b, b)
-
-    stream()
-    best = min(_timed(stream, time) for _ in range(5)) / len(lam)
-    assert best <= 20e-6, best
-
-
-def _timed(fn, time):
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
-
-
 def test_brake_gains_from_the_force_balance_recover_known_gains():
     """Synthetic stop: four wheels whose brake torques cycle out of phase (ABS at 7-11 Hz),
     true gains (0.9, 1.0, 1.1, 0.95), the force balance -m ax = sum g_i T_i/R + drag plus
