@@ -483,11 +483,13 @@ def _slip_stiffness_per_load(tyre_p, surf, tyre_model) -> float:
     if TYRE_MODELS[tyre_model] == TYRE_BURCKHARDT:
         return float(np.max(surf[:, S_C1] * surf[:, S_C2]))
     key = (np.asarray(tyre_p).tobytes(), float(np.max(surf[:, S_MU])))
-    if key not in _KX_MAX:
+    value = _KX_MAX.get(key)             # one read: another thread may clear the memo
+    if value is None:
+        value = _mf_slip_stiffness_per_load(tyre_p, key[1])
         if len(_KX_MAX) > 64:
             _KX_MAX.clear()
-        _KX_MAX[key] = _mf_slip_stiffness_per_load(tyre_p, key[1])
-    return _KX_MAX[key]
+        _KX_MAX[key] = value
+    return value
 
 
 _KX_MAX: dict = {}
