@@ -27,7 +27,7 @@ CHUNK = 32
 """Samples per pass of the gather (their rows of the raw arrays stay in the L1/L2 cache)."""
 
 
-@kernel
+@kernel(nogil=True)
 def _gather(block, src, col, scale, t, x, u, o, ab, ws, surf_mu, lam, mu):
     n = block.shape[1]
     for k0 in range(0, n, CHUNK):
