@@ -35,6 +35,7 @@ from contactpatch.bench.simulate import simulate
 from contactpatch.tyre import _mf_params as ix
 from contactpatch.tyre.magic_formula import load_tyre, mf_longitudinal_peak
 
+
 def _reference() -> Path:
     env = os.environ.get("CONTACTPATCH_REFERENCE_DIR")
     if env:
