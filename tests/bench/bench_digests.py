@@ -38,6 +38,7 @@ CASES: dict[str, tuple[str, dict]] = {
     "double-lane-change": ("double-lane-change", {}),
     "quasi-static": ("quasi-static", {}),
     "accel-brake": ("accel-brake", {}),
+    "drive-cycle": ("drive-cycle", {}),     # recorded at 2109c2d (not in 99daeb8)
     "straight-braking/threshold": ("straight-braking", {"abs": "threshold"}),
     "straight-braking/slip-control": ("straight-braking", {"abs": "slip-control"}),
     "straight-braking/abs-off/snow": ("straight-braking", {"abs": "off", "road": "snow"}),

@@ -81,6 +81,36 @@ def _simulate_ratios():
     return ratios
 
 
+def _same_call_ratios():
+    """simulate()'s thread CPU over that of the kernel call inside it (``integrate.run``,
+    timed by a wrapper), in the same call: no ordering of separate runs to flatter it."""
+    from contactpatch.bench import simulate as sim
+
+    inner = []
+
+    def timed(*a, **kw):
+        c0 = time.thread_time()
+        try:
+            return run(*a, **kw)
+        finally:
+            inner.append(time.thread_time() - c0)
+
+    sim.run = timed
+    try:
+        simulate("step-steer", duration=10.0)
+        ratios = []
+        for _ in range(5):
+            r = []
+            for _ in range(7):
+                c0 = time.thread_time()
+                simulate("step-steer", duration=10.0)
+                r.append((time.thread_time() - c0) / inner[-1])
+            ratios.append(float(np.median(r)))
+    finally:
+        sim.run = run
+    return ratios
+
+
 def _fresh(name: str) -> list:
     """Run _<name>_ratios() in a fresh interpreter (as the benchmark does): in a process
     that has already run many other cases the same figures come out a few per cent worse
@@ -99,6 +129,15 @@ def test_batch_per_core_throughput():
 
 def test_simulate_within_10_percent_of_kernel():
     ratios = _fresh("simulate")
+    assert np.median(ratios) <= 1.10, ratios
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "simulate() / the kernel call inside the same simulate() (thread CPU, 10 s step steer, "
+    "medians of 7, five sets) = 1.18-1.19 at load ~5 (s5-bench3): the interleaved "
+    "measurement above (1.05-1.16) flatters by the runs' order; target <= 1.10 not met"))
+def test_simulate_within_10_percent_of_its_own_kernel_call():
+    ratios = _fresh("same_call")
     assert np.median(ratios) <= 1.10, ratios
 
 

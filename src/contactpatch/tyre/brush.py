@@ -285,7 +285,11 @@ def fit_node(tyre_p, fz: float, mu_scale: float, v_fit: float = V_FIT,
     from contactpatch.tyre.magic_formula import mf_fx_fy, mf_longitudinal_peak
 
     d = 1e-4
-    p = tyre_p
+    # one signature for every kernel call (a C-contiguous, writable float64 copy and float
+    # scalars): the dispatcher would otherwise pick whichever compatible specialisation the
+    # process or the cache already holds, and those may round differently (FMA contraction)
+    p = np.array(tyre_p, dtype=np.float64, order="C", copy=True)
+    fz, mu_scale, v_fit = float(fz), float(mu_scale), float(v_fit)
     ck = (mf_fx_fy(p, fz, d, 0.0, 0.0, v_fit, mu_scale)[0]
           - mf_fx_fy(p, fz, -d, 0.0, 0.0, v_fit, mu_scale)[0]) / (2 * d)
     ca = -(mf_fx_fy(p, fz, 0.0, d, 0.0, v_fit, mu_scale)[1]
@@ -344,8 +348,9 @@ def brush_table(tyre_p, mu_scales, n: int = N_NODES, fz_span: float = FZ_SPAN,
     rows = np.zeros((len(mu_scales), table_width(n)))
     for r, scale in enumerate(mu_scales):
         rows[r, BR_DF], rows[r, BR_VC], rows[r, BR_N] = df, v_decay, n
-        vals = np.array([fit_node(tyre_p, max(j * df, 0.02 * fz0), float(scale), v_fit,
-                                  r_kinetic, v_decay) for j in range(n)])
+        vals = np.array([fit_node(tyre_p, float(max(j * df, 0.02 * fz0)), float(scale),
+                                  float(v_fit), float(r_kinetic), float(v_decay))
+                         for j in range(n)])
         vals[0, :2] = 0.0          # no stiffness at zero load (the friction values are kept)
         for q in range(5):
             rows[r, BR_NODES + q * n:BR_NODES + (q + 1) * n] = vals[:, q]
