@@ -7,10 +7,15 @@ weighted sums per column (sum x, sum w x with fixed pseudo-random weights w in [
 sum |x|. The truth-peak columns (``true_slip_peak_*``, ``true_mu_peak_*``) are left out:
 they are checked against the numeric peak instead (they come from a table, 1e-6).
 
-Regenerate (from the commit the speed work started from, 99daeb8, in a scratch worktree):
+Regenerate (from the commit the speed work started from, 99daeb8, in a scratch worktree, with
+a fresh numba cache: a warm cache's history once changed the brush case's digests):
 
     git worktree add /tmp/ref-bench 99daeb8
-    PYTHONPATH=/tmp/ref-bench/src python tests/bench/bench_digests.py --write
+    NUMBA_CACHE_DIR=$(mktemp -d) PYTHONPATH=/tmp/ref-bench/src \
+        python tests/bench/bench_digests.py --write [case ...]
+
+Cases named after --write replace only those records. drive-cycle did not exist at 99daeb8:
+its record was made at 2109c2d (the file's "notes" say so for each such record).
 """
 
 from __future__ import annotations
@@ -109,8 +114,9 @@ def main(argv) -> None:
     if "--write" not in argv:
         print(__doc__)
         return
-    out = {"machine": machine(), "cases": {}}
-    for name in CASES:
+    names = [a for a in argv if a != "--write"]
+    out = json.loads(DIGEST_FILE.read_text()) if names else {"machine": machine(), "cases": {}}
+    for name in names or CASES:
         out["cases"][name] = case_record(run_case(name))
         print(name, flush=True)
     DIGEST_FILE.write_text(json.dumps(out, indent=0, sort_keys=True) + "\n")

@@ -122,11 +122,15 @@ the file's size and mtime are read every time."""
 
 
 def _memo(key, make):
-    value = _LOADED.get(key)
-    if value is None:                   # (thread-safe: simulate_batch runs simulate on threads)
-        if len(_LOADED) >= _LOADED_MAX:
-            _LOADED.clear()
-        value = _LOADED[key] = make()
+    """make(), memoised on key; least recently used out (simulate_batch: threads)."""
+    value = _LOADED.pop(key, None)      # re-inserted below: the most recently used
+    value = make() if value is None else value
+    _LOADED[key] = value
+    while len(_LOADED) > _LOADED_MAX:
+        try:
+            _LOADED.pop(next(iter(_LOADED), None), None)
+        except RuntimeError:            # another thread changed it meanwhile
+            break
     return value
 
 
