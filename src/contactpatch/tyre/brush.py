@@ -285,10 +285,11 @@ def fit_node(tyre_p, fz: float, mu_scale: float, v_fit: float = V_FIT,
     from contactpatch.tyre.magic_formula import mf_fx_fy, mf_longitudinal_peak
 
     d = 1e-4
-    # one signature for every kernel call (a C-contiguous, writable float64 copy and float
-    # scalars): the dispatcher would otherwise pick whichever compatible specialisation the
-    # process or the cache already holds, and those may round differently (FMA contraction)
+    # one signature for every kernel call (a C-contiguous read-only float64 copy, as the
+    # bench's TyreModel.p, and float scalars): with both a read-only and a writable
+    # specialisation compiled, which one a caller links depends on the cache's history
     p = np.array(tyre_p, dtype=np.float64, order="C", copy=True)
+    p.flags.writeable = False
     fz, mu_scale, v_fit = float(fz), float(mu_scale), float(v_fit)
     ck = (mf_fx_fy(p, fz, d, 0.0, 0.0, v_fit, mu_scale)[0]
           - mf_fx_fy(p, fz, -d, 0.0, 0.0, v_fit, mu_scale)[0]) / (2 * d)
