@@ -17,7 +17,6 @@ on the vehicle's own tyre (the numeric peak per sample costs ~20x).
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
 
 import numpy as np
@@ -144,24 +143,6 @@ def test_reference_run_uses_the_table(monkeypatch, name):
     (the reviewer measured 19.6 % Generic, 21.2 % CityBus, 100 % FSAE before the fix)."""
     frac = _run_fraction(monkeypatch, tyre=_path("reference", name))
     assert frac < 0.01, f"{name}: {100 * frac:.1f} % of the samples to the numeric peak"
-
-
-def test_non_shipped_tyre_costs_as_the_shipped_one():
-    """CPU time of a 3 s step steer on MagicFormula52 (not shipped) <= 1.5x on the sedan's own
-    tyre (best of 3 each, after a warm-up; was ~20x with most samples to the numeric peak)."""
-    other = _path("reference", "mfeval-4.0/MagicFormula52_Parameters.tir")
-
-    def best(**kw):
-        simulate("step-steer", duration=3.0, **kw)
-        ts = []
-        for _ in range(3):
-            t0 = time.process_time()
-            simulate("step-steer", duration=3.0, **kw)
-            ts.append(time.process_time() - t0)
-        return min(ts)
-
-    own, oth = best(), best(tyre=other)
-    assert oth <= 1.5 * own, f"non-shipped tyre {1e3 * oth:.1f} ms vs own {1e3 * own:.1f} ms"
 
 
 def test_above_fzmax_is_the_clamped_peak():

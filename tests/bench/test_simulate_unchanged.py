@@ -34,11 +34,16 @@ SUM_REL = 1e-12
 """Tolerance of the weighted sums, relative to sum |x| of the column (see the docstring)."""
 PEAK_REL = 1e-6
 """The table's stated accuracy against the numeric peak."""
+HISTORY_DEPENDENT = {"straight-braking/brush"}
+"""Cases whose last bits depend on what numba compiled before in the process, at 99daeb8 as
+today (the brush tyre's table: from a fresh cache, brush-first and step-steer-first processes
+differ in 26 digests at ~1e-15 relative, docs/bench_speed.md): held to the 1e-12 sums on every
+machine, not to SHA-256, so the suite's verdict does not depend on its order."""
 
 
-def _compare(name, rec, ref):
+def _compare(name, rec, ref, exact=True):
     assert rec["dtype"] == ref["dtype"] and rec["shape"] == ref["shape"], name
-    if SAME_MACHINE:
+    if SAME_MACHINE and exact:
         assert rec["sha256"] == ref["sha256"], f"{name}: not bit-identical to 99daeb8"
     if "sum" in ref:
         scale = np.asarray(ref["abssum"]) + 1e-300
@@ -54,11 +59,12 @@ def test_run_unchanged(case):
     ref = DIGESTS["cases"][case]
     assert rec["columns"] == ref["columns"]
     assert set(rec["column_digests"]) == set(ref["column_digests"])
+    exact = case not in HISTORY_DEPENDENT
     for col, r in ref["column_digests"].items():
-        _compare(f"{case}: {col}", rec["column_digests"][col], r)
+        _compare(f"{case}: {col}", rec["column_digests"][col], r, exact)
     assert set(rec["raw"]) == set(ref["raw"])
     for f, r in ref["raw"].items():
-        _compare(f"{case}: raw.{f}", rec["raw"][f], r)
+        _compare(f"{case}: raw.{f}", rec["raw"][f], r, exact)
     if res.meta["tyre_model"] == "mf":
         _check_peaks(res)
 
