@@ -358,7 +358,7 @@ def test_friction_plot_draws_wide_interval_estimates_flagged_with_their_band():
     valid = np.isfinite(rp._mask_invalid_friction(df)["est_slip_peak_fl"].to_numpy())
     assert not (valid & shown).any()
     figs = rp._friction_section(df, set(), False)
-    assert len(figs) == 4 and all(f is not None for f in figs), figs
+    assert len(figs) == 3 and all(f is not None for f in figs), figs
     assert "FLAGGED" in str(figs[2].caption) and "±2σ" in str(figs[2].caption)
     none8 = df.assign(est_friction_valid_fl=np.where(flag == 8, 4, flag).astype(np.int8))
     assert len(rp._friction_section(none8, set(), False)) == 2

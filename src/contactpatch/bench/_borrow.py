@@ -19,6 +19,7 @@ frees it after its own last use.
 
 from __future__ import annotations
 
+import numba
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
@@ -57,3 +58,15 @@ def keep_alive(typingctx, owners):
         return context.get_dummy_value()
 
     return types.none(owners), codegen
+
+
+if numba.config.DISABLE_JIT:
+    # interpreted (NUMBA_DISABLE_JIT=1, tests/test_nojit.py): an intrinsic cannot be called from
+    # Python; the plain array is the same array, and Python keeps its owners alive anyway
+    def borrowed(arr):  # noqa: F811
+        """The array ``arr`` itself (interpreted path; see the module docstring)."""
+        return arr
+
+    def keep_alive(owners):  # noqa: F811
+        """Nothing (interpreted path)."""
+        return None

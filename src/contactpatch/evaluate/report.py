@@ -481,12 +481,13 @@ def _friction_section(df, used, per_rev):
                       "hidden while initialising or flagged (flagged estimates: next figure)."),
         ("mu_peak", "Peak friction μ* per wheel [-], valid estimates, shown where λ* is."))]
     if wide is not df:
-        figs += [_wheel_figure(wide, used, stem, "-", caption, per_rev) for stem, caption in (
-            ("slip_peak", "FLAGGED friction peak slip λ* per wheel [-]: estimates whose peak "
-                          "was reached but whose interval is wider than the tolerance (code 8, "
-                          "'wide interval'), with their ±2σ band: not valid, drawn so that the "
-                          "band can be seen to cover the truth."),
-            ("mu_peak", "FLAGGED peak friction μ* per wheel [-] (code 8), ±2σ band."))]
+        # the slip figure only: the report stays under its 2 MB budget (flagged mu* and its sd
+        # are in the friction table beside lambda*)
+        figs.append(_wheel_figure(
+            wide, used, "slip_peak", "-", "FLAGGED friction peak slip λ* per wheel [-]: "
+            "estimates whose interval is wider than the tolerance (code 8, 'wide interval'), "
+            "with their ±2σ band: not valid, drawn so that the band can be seen to cover the "
+            "truth; their μ* and sd are in the friction table.", per_rev))
     return figs
 
 
